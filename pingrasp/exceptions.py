@@ -1,0 +1,83 @@
+"""Exceptions of pingrasp: one base class, each error says what was wrong and where."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class PingraspError(Exception):
+    """Base class of every error pingrasp raises on purpose."""
+
+
+def _listing(names: Iterable[str], most: int = 12) -> str:
+    names = list(names)
+    shown = ", ".join(names[:most])
+    return shown + (f", ... ({len(names)} in all)" if len(names) > most else "")
+
+
+class HandFileError(PingraspError):
+    """A hand file (URDF or spec) is missing, unreadable or malformed."""
+
+    def __init__(self, path, reason: str):
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"{self.path}: {reason}")
+
+
+class SpecError(PingraspError):
+    """A hand spec (TOML) is inconsistent with its URDF."""
+
+    def __init__(self, path, reason: str):
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"{self.path}: {reason}")
+
+
+class LinkNotFound(SpecError):
+    """A link name that the hand does not have."""
+
+    def __init__(self, path, name: str, links: Iterable[str], where: str = ""):
+        self.name = name
+        self.links = list(links)
+        ctx = f" ({where})" if where else ""
+        super().__init__(
+            path, f"no link named {name!r}{ctx}; the hand's links are: {_listing(self.links)}"
+        )
+
+
+class JointNotFound(SpecError):
+    """A joint name that the hand does not have."""
+
+    def __init__(self, path, name: str, joints: Iterable[str], where: str = ""):
+        self.name = name
+        self.joints = list(joints)
+        ctx = f" ({where})" if where else ""
+        super().__init__(
+            path, f"no joint named {name!r}{ctx}; the hand's joints are: {_listing(self.joints)}"
+        )
+
+
+class ContactGeometryError(PingraspError):
+    """A contact link has no usable collision geometry."""
+
+    def __init__(self, link: str, reason: str):
+        self.link = link
+        super().__init__(f"contact link {link!r}: {reason}")
+
+
+class UnsupportedJointError(PingraspError):
+    """A joint type the symbolic kinematics or the director formulation does not cover."""
+
+    def __init__(self, joint: str, kind: str, supported: Iterable[str] = ()):
+        self.joint = joint
+        self.kind = kind
+        extra = f"; supported: {_listing(supported, 20)}" if supported else ""
+        super().__init__(f"joint {joint!r} has unsupported type {kind}{extra}")
+
+
+class SynergyError(PingraspError):
+    """A synergy matrix that is missing, malformed or does not fit the hand."""
+
+
+class ScenarioError(PingraspError):
+    """A grasp scenario with a bad value (which key, which value, what is allowed)."""

@@ -1,0 +1,379 @@
+"""A hand: its URDF loaded through Pinocchio (free-flyer wrist added) plus its spec.
+
+The spec (TOML, beside the URDF by default) holds everything hand-specific that
+a URDF cannot say: which links are the contact links, how the hand's joints
+correspond to the joints of a synergy matrix, the finger-coordination
+constraints of the full-joint model and a rest posture.  No code in pingrasp
+names a link or a joint of a particular hand.
+"""
+
+from __future__ import annotations
+
+import sys
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import ContactGeometryError, HandFileError, JointNotFound, LinkNotFound, SpecError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+BUILTIN_DIR = Path(__file__).resolve().parent / "hands"
+BUILTIN_HANDS = {"hand": "hand.urdf", "paradigmatic": "paradigmatic.urdf"}
+SURFACE_KINDS = ("cylinder", "capsule", "sphere")
+
+
+@dataclass(frozen=True)
+class SynergyLink:
+    """How one hand joint reads a synergy joint: ``q_hand = sign * q_synergy + offset`` [rad]."""
+
+    synergy: str
+    sign: float = 1.0
+    offset: float = 0.0
+
+
+@dataclass(frozen=True)
+class RatioCoupling:
+    """``q[joint] = ratio * q[reference]`` (e.g. DIP = 2/3 PIP)."""
+
+    joint: str
+    reference: str
+    ratio: float
+
+
+@dataclass(frozen=True)
+class BandCoupling:
+    """``|q[a] - q[b]| <= max_difference`` [rad] (neighbouring MCP flexions)."""
+
+    a: str
+    b: str
+    max_difference: float
+
+
+@dataclass
+class HandSpec:
+    """The hand-specific facts a URDF does not carry (see module docstring)."""
+
+    path: Path | None
+    name: str = ""
+    urdf: Path | None = None
+    contacts: dict[str, str] = field(default_factory=dict)
+    synergy_map: dict[str, SynergyLink] = field(default_factory=dict)
+    ratios: list[RatioCoupling] = field(default_factory=list)
+    bands: list[BandCoupling] = field(default_factory=list)
+    posture: dict[str, float] = field(default_factory=dict)
+
+    @classmethod
+    def load(cls, path: str | Path) -> HandSpec:
+        path = Path(path)
+        if not path.is_file():
+            raise HandFileError(path, "hand spec file not found")
+        try:
+            data = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise HandFileError(path, f"malformed TOML: {exc}") from None
+        return cls.from_dict(data, path)
+
+    @classmethod
+    def from_dict(cls, data: dict, path: Path | None = None) -> HandSpec:
+        where = path if path is not None else "<spec>"
+        known = {"hand", "contacts", "synergy_map", "coordination", "posture"}
+        unknown = set(data) - known
+        if unknown:
+            raise SpecError(where, f"unknown section(s) {sorted(unknown)}; known: {sorted(known)}")
+        hand = data.get("hand", {})
+        urdf = hand.get("urdf")
+        base = path.parent if path is not None else Path.cwd()
+        spec = cls(path=path, name=str(hand.get("name", "")))
+        spec.urdf = (base / urdf) if urdf else None
+        for role, link in data.get("contacts", {}).items():
+            if not isinstance(link, str):
+                raise SpecError(where, f"[contacts] {role} must be a link name, got {link!r}")
+            spec.contacts[role] = link
+        for joint, entry in data.get("synergy_map", {}).items():
+            if isinstance(entry, str):
+                entry = {"synergy": entry}
+            if not isinstance(entry, dict) or "synergy" not in entry:
+                raise SpecError(where, f"[synergy_map] {joint}: expected {{ synergy = NAME, ... }}")
+            sign = float(entry.get("sign", 1.0))
+            if sign not in (1.0, -1.0):
+                raise SpecError(where, f"[synergy_map] {joint}: sign must be +1 or -1, got {sign}")
+            spec.synergy_map[joint] = SynergyLink(
+                str(entry["synergy"]), sign, float(entry.get("offset", 0.0))
+            )
+        coord = data.get("coordination", {})
+        for i, r in enumerate(coord.get("ratio", [])):
+            try:
+                spec.ratios.append(RatioCoupling(r["joint"], r["reference"], float(r["ratio"])))
+            except (KeyError, TypeError, ValueError):
+                raise SpecError(
+                    where, f"[[coordination.ratio]] #{i + 1}: needs joint, reference, ratio"
+                ) from None
+        for i, b in enumerate(coord.get("band", [])):
+            try:
+                a, bb = b["joints"]
+                d = float(b["max_difference"])
+            except (KeyError, TypeError, ValueError):
+                raise SpecError(
+                    where, f"[[coordination.band]] #{i + 1}: needs joints = [A, B], max_difference"
+                ) from None
+            if d < 0:
+                raise SpecError(where, f"[[coordination.band]] #{i + 1}: max_difference {d} < 0")
+            spec.bands.append(BandCoupling(a, bb, d))
+        for joint, value in data.get("posture", {}).items():
+            spec.posture[joint] = float(value)
+        return spec
+
+
+@dataclass
+class ContactSurface:
+    """The collision primitive of a contact link, on which a contact point rho lives.
+
+    ``placement`` (4x4) is the pose of the primitive in the link frame; the
+    primitive's own axis is its local z (cylinder and capsule, as in URDF and
+    coal).  ``radius`` and ``half_length`` in metres (half_length = 0 for a sphere).
+    """
+
+    role: str
+    link: str
+    frame_id: int
+    kind: str
+    radius: float
+    half_length: float
+    placement: np.ndarray
+
+
+def _check_xml(path: Path) -> ET.Element:
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise HandFileError(path, f"malformed XML: {exc}") from None
+    if root.tag != "robot":
+        raise HandFileError(path, f"not a URDF: root element is <{root.tag}>, expected <robot>")
+    return root
+
+
+def resolve_hand_path(name_or_path: str | Path) -> Path:
+    """A built-in hand name ('hand', 'paradigmatic') or a path to a URDF / spec file."""
+    if str(name_or_path) in BUILTIN_HANDS:
+        return BUILTIN_DIR / BUILTIN_HANDS[str(name_or_path)]
+    return Path(name_or_path)
+
+
+class Hand:
+    """A hand model: Pinocchio kinematics with a free-flyer wrist, geometry and spec.
+
+    Configurations are Pinocchio's: ``q`` (``model.nq``; wrist position [m] and
+    unit quaternion (x, y, z, w) first) and velocities/increments ``v``
+    (``model.nv``; wrist twist in the wrist frame first, then one entry per joint
+    DoF).  The "joint coordinates" are the entries of ``v`` after the 6 wrist ones.
+    """
+
+    model: pin.Model
+    collision_model: pin.GeometryModel
+    visual_model: pin.GeometryModel
+    spec: HandSpec
+    urdf_path: Path
+    joint_names: list[str]
+    contact_surfaces: dict[str, ContactSurface]
+
+    def __init__(self, urdf: str | Path, spec: str | Path | HandSpec | None = None):
+        urdf = resolve_hand_path(urdf)
+        if urdf.suffix == ".toml":  # given the spec: it names its URDF
+            spec = HandSpec.load(urdf)
+            if spec.urdf is None:
+                raise SpecError(urdf, "[hand] urdf = ... is required when loading from a spec")
+            urdf = spec.urdf
+        if not urdf.is_file():
+            raise HandFileError(urdf, "URDF file not found")
+        _check_xml(urdf)
+        self.urdf_path = urdf.resolve()
+        if spec is None:
+            default = urdf.with_suffix(".toml")
+            spec = HandSpec.load(default) if default.is_file() else HandSpec(path=None)
+        elif not isinstance(spec, HandSpec):
+            spec = HandSpec.load(spec)
+        self.spec = spec
+        pkg_dirs = [str(urdf.parent)]
+        try:
+            self.model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+            self.collision_model = pin.buildGeomFromUrdf(
+                self.model, str(urdf), pin.GeometryType.COLLISION, package_dirs=pkg_dirs
+            )
+            self.visual_model = pin.buildGeomFromUrdf(
+                self.model, str(urdf), pin.GeometryType.VISUAL, package_dirs=pkg_dirs
+            )
+        except (RuntimeError, ValueError, IndexError) as exc:
+            raise HandFileError(urdf, f"Pinocchio could not load it: {exc}") from None
+        from .kinematics import check_supported  # local: kinematics imports casadi
+
+        check_supported(self.model)
+        self.joint_names = [self.model.names[i] for i in range(2, self.model.njoints)]
+        self._check_spec()
+        self.contact_surfaces = {
+            role: self._contact_surface(role, link) for role, link in self.spec.contacts.items()
+        }
+
+    # -- names and indices ---------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self.spec.name or self.model.name
+
+    @property
+    def n_joints(self) -> int:
+        """Joint coordinates (DoF after the wrist): nv - 6."""
+        return self.model.nv - 6
+
+    @property
+    def link_names(self) -> list[str]:
+        return [f.name for f in self.model.frames if f.type == pin.FrameType.BODY]
+
+    def joint_id(self, name: str, where: str = "") -> int:
+        if name not in self.joint_names:
+            raise JointNotFound(self._spec_where(), name, self.joint_names, where)
+        return self.model.getJointId(name)
+
+    def v_index(self, name: str, where: str = "") -> int:
+        """Index of a 1-DoF joint in the joint coordinates (0 ... n_joints - 1)."""
+        j = self.model.joints[self.joint_id(name, where)]
+        if j.nv != 1:
+            raise SpecError(self._spec_where(), f"joint {name!r} has {j.nv} DoF, expected 1")
+        return j.idx_v - 6
+
+    def frame_id(self, link: str, where: str = "") -> int:
+        if link not in self.link_names:
+            raise LinkNotFound(self._spec_where(), link, self.link_names, where)
+        return self.model.getFrameId(link, pin.FrameType.BODY)
+
+    def contact_links(self, names: list[str]) -> list[str]:
+        """Map contact roles (spec [contacts]) or link names to link names."""
+        out = []
+        for n in names:
+            if n in self.spec.contacts:
+                out.append(self.spec.contacts[n])
+            elif n in self.link_names:
+                out.append(n)
+            else:
+                raise LinkNotFound(
+                    self._spec_where(), n, list(self.spec.contacts) + self.link_names,
+                    "a contact is a role of the spec's [contacts] or a link name",
+                )
+        return out
+
+    def surface(self, name: str) -> ContactSurface:
+        """The contact surface of a contact role or link (read from its collision geometry)."""
+        for s in self.contact_surfaces.values():
+            if name in (s.role, s.link):
+                return s
+        link = self.contact_links([name])[0]
+        surf = self._contact_surface(name, link)
+        self.contact_surfaces[name] = surf
+        return surf
+
+    # -- limits and postures ---------------------------------------------------------------
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower joint limits over the joint coordinates [rad or m]."""
+        return self._limits(self.model.lowerPositionLimit, -np.inf)
+
+    @property
+    def upper(self) -> np.ndarray:
+        return self._limits(self.model.upperPositionLimit, np.inf)
+
+    def _limits(self, qlim: np.ndarray, fill: float) -> np.ndarray:
+        out = np.full(self.n_joints, fill)
+        for name in self.joint_names:
+            j = self.model.joints[self.model.getJointId(name)]
+            if j.nq == j.nv:
+                out[j.idx_v - 6 : j.idx_v - 6 + j.nv] = qlim[j.idx_q : j.idx_q + j.nq]
+        return out
+
+    def rest_posture(self) -> np.ndarray:
+        """The spec's [posture] over the joint coordinates (0 elsewhere), clipped to limits."""
+        x = np.zeros(self.n_joints)
+        for name, value in self.spec.posture.items():
+            x[self.v_index(name, "[posture]")] = value
+        return np.clip(x, self.lower, self.upper)
+
+    def configuration(
+        self, joints: np.ndarray, wrist: pin.SE3 | np.ndarray | None = None
+    ) -> np.ndarray:
+        """Pinocchio q from joint coordinates and a wrist pose (SE3 or 4x4; identity by default)."""
+        joints = np.asarray(joints, dtype=float)
+        if joints.shape != (self.n_joints,):
+            raise ValueError(f"expected {self.n_joints} joint coordinates, got {joints.shape}")
+        if wrist is None:
+            wrist = pin.SE3.Identity()
+        elif not isinstance(wrist, pin.SE3):
+            wrist = pin.SE3(np.asarray(wrist, dtype=float))
+        q = pin.neutral(self.model)
+        q[:7] = pin.SE3ToXYZQUAT(wrist)
+        for name in self.joint_names:
+            j = self.model.joints[self.model.getJointId(name)]
+            vals = joints[j.idx_v - 6 : j.idx_v - 6 + j.nv]
+            if j.nq == j.nv:
+                q[j.idx_q : j.idx_q + j.nq] = vals
+            elif j.nq == 2 and j.nv == 1:  # continuous joint: (cos, sin)
+                q[j.idx_q : j.idx_q + 2] = [np.cos(vals[0]), np.sin(vals[0])]
+            else:  # pragma: no cover - rejected by check_supported for hands
+                raise ValueError(f"joint {name!r}: cannot set from joint coordinates")
+        return q
+
+    def joint_coordinates(self, q: np.ndarray) -> np.ndarray:
+        """Inverse of :meth:`configuration` for the joint part."""
+        return pin.difference(self.model, pin.neutral(self.model), np.asarray(q, float))[6:]
+
+    # -- checks ------------------------------------------------------------------------------
+    def _spec_where(self):
+        return self.spec.path if self.spec.path is not None else self.urdf_path
+
+    def _check_spec(self) -> None:
+        for role, link in self.spec.contacts.items():
+            self.frame_id(link, f"[contacts] {role}")
+        for joint in self.spec.synergy_map:
+            self.v_index(joint, "[synergy_map]")
+        for r in self.spec.ratios:
+            self.v_index(r.joint, "[[coordination.ratio]] joint")
+            self.v_index(r.reference, "[[coordination.ratio]] reference")
+        for b in self.spec.bands:
+            self.v_index(b.a, "[[coordination.band]]")
+            self.v_index(b.b, "[[coordination.band]]")
+        for joint in self.spec.posture:
+            self.v_index(joint, "[posture]")
+
+    def _contact_surface(self, role: str, link: str) -> ContactSurface:
+        fid = self.frame_id(link, f"contact {role}")
+        objs = [o for o in self.collision_model.geometryObjects if o.parentFrame == fid]
+        if not objs:
+            raise ContactGeometryError(
+                link, "has no collision geometry; a contact link needs a cylinder, capsule or "
+                "sphere <collision> in the URDF"
+            )
+        for obj in objs:
+            kind = type(obj.geometry).__name__.lower()
+            if kind in SURFACE_KINDS:
+                g = obj.geometry
+                half = float(getattr(g, "halfLength", 0.0))
+                fMg = self.model.frames[fid].placement.inverse() * obj.placement
+                return ContactSurface(role, link, fid, kind, float(g.radius), half, fMg.homogeneous)
+        kinds = sorted({type(o.geometry).__name__ for o in objs})
+        raise ContactGeometryError(
+            link, f"collision geometry is {', '.join(kinds)}; supported: {', '.join(SURFACE_KINDS)}"
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"Hand({self.name!r}, nq={self.model.nq}, nv={self.model.nv}, "
+            f"contacts={list(self.spec.contacts)})"
+        )
+
+
+def load_hand(urdf: str | Path = "hand", spec: str | Path | HandSpec | None = None) -> Hand:
+    """Load a hand: a built-in name ('hand', 'paradigmatic'), a URDF path or a spec path."""
+    return Hand(urdf, spec)
