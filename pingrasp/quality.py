@@ -30,9 +30,10 @@ Quality metrics
     * L1 (sum of the normal forces <= 1):
       ``W_L1 = conv( U_i {w_i1, ..., w_ik} )``;
     * L-infinity (each normal force <= 1):
-      ``W_Linf = conv({0} U {w_i1, ..., w_ik}) (+) ... (+)`` over contacts,
-      i.e. the Minkowski sum over contacts ``i`` of the per-contact sets
-      ``conv({0} U {w_i1, ..., w_ik})``.  The zero wrench is part of each
+      ``W_Linf = C_1 (+) C_2 (+) ... (+) C_nc``, the Minkowski sum over the
+      contacts of the per-contact sets ``C_i = conv({0} U {w_i1, ..., w_ik})``,
+      computed as the hull of all ``(k + 1)^nc`` sums of one element of
+      ``{0, w_i1, ..., w_ik}`` per contact.  The zero wrench is part of each
       per-contact set because a contact may push with any normal force in
       ``[0, 1]`` (this is also how GraspIt! builds it [2]_).  Without it the
       set would be the wrenches reachable with *every* normal force equal to
@@ -56,6 +57,7 @@ References
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import Literal, NamedTuple
 
@@ -277,7 +279,7 @@ def grasp_matrix(
     if frame not in ("contact", "world"):
         raise ValueError(f"frame must be 'contact' or 'world', got {frame!r}")
     G = np.zeros((6, 3 * len(p)))
-    for i, (p_i, n_i) in enumerate(zip(p, n)):
+    for i, (p_i, n_i) in enumerate(zip(p, n, strict=True)):
         R = np.column_stack((n_i, *tangent_basis(n_i))) if frame == "contact" else np.eye(3)
         G[:3, 3 * i : 3 * i + 3] = R
         G[3:, 3 * i : 3 * i + 3] = _skew((p_i - c) / L) @ R
@@ -387,10 +389,12 @@ class GraspQuality:
     force_closure : bool
         Origin strictly inside the GWS (L1 and Linf agree on this).
     epsilon_l1, epsilon_linf : float
-        Radius [N, dimensionless per unit normal force] of the largest
-        origin-centred ball inside ``W_L1`` / ``W_Linf``; 0.0 without force
-        closure.  Always ``epsilon_linf >= epsilon_l1`` (``W_L1`` is a subset
-        of ``W_Linf``).
+        Radius of the largest origin-centred ball inside ``W_L1`` /
+        ``W_Linf``: the disturbance wrench magnitude [N, torques divided by
+        L] resisted in every direction per 1 N of total (L1) or per-contact
+        (Linf) normal force, hence dimensionless; 0.0 without force closure.
+        Always ``epsilon_linf >= epsilon_l1`` (``W_L1`` is a subset of
+        ``W_Linf``).
     gws_volume_l1, gws_volume_linf : float
         6-D volume of ``W_L1`` / ``W_Linf`` (units N^6); 0.0 if the wrenches
         do not span R^6.  It is reported even without force closure.
@@ -408,6 +412,9 @@ class GraspQuality:
         the epsilon when positive, negative when the origin is outside the
         hull (a margin, not the Euclidean distance to the hull), 0.0 when the
         hull is degenerate.
+
+    The L-infinity fields are NaN if :func:`analyse_grasp` was called with
+    ``compute_linf=False``.
     """
 
     force_closure: bool
@@ -434,6 +441,8 @@ def analyse_grasp(
     char_length: float,
     mu: float = 0.5,
     m: int = 8,
+    *,
+    compute_linf: bool = True,
 ) -> GraspQuality:
     """Force closure, epsilon quality and GWS volume of a grasp.
 
@@ -451,6 +460,12 @@ def analyse_grasp(
         Coulomb friction coefficient, ``mu >= 0``.
     m : int, default 8
         Friction-cone edges per contact, ``m >= 3``.
+    compute_linf : bool, default True, keyword-only
+        If False, skip the L-infinity GWS (its fields are NaN and the size
+        guard does not apply).  The L-infinity hull dominates the cost: for
+        ``m = 8`` roughly 0.4 s for 3 contacts, 5 s for 4, 50 s for 5 (the
+        6-D hull of ``(m + 1)^nc`` points has very many facets), against
+        milliseconds for L1.
 
     Returns
     -------
@@ -477,18 +492,22 @@ def analyse_grasp(
     sets = _wrench_sets(p, n, c, L, mu, m)
     nc, k = sets.shape[:2]
     n_sum = (k + 1) ** nc
-    if n_sum > MAX_MINKOWSKI_POINTS:
+    if compute_linf and n_sum > MAX_MINKOWSKI_POINTS:
         raise ValueError(
             f"L-infinity GWS of {nc} contacts with {k} primitive wrenches each needs "
             f"{k + 1}^{nc} = {n_sum} Minkowski-sum points (> {MAX_MINKOWSKI_POINTS}); "
             "use fewer contacts or cone edges m"
         )
     l1 = _hull_metrics(sets.reshape(-1, 6))
-    linf = _hull_metrics(_minkowski_with_zero(sets))
+    if compute_linf:
+        linf = _hull_metrics(_minkowski_with_zero(sets))
+        eps_linf = linf.signed_epsilon if l1.origin_inside and linf.origin_inside else 0.0
+    else:
+        linf, eps_linf = _HullMetrics(math.nan, math.nan, False), math.nan
     return GraspQuality(
         force_closure=l1.origin_inside,
         epsilon_l1=l1.signed_epsilon if l1.origin_inside else 0.0,
-        epsilon_linf=linf.signed_epsilon if l1.origin_inside and linf.origin_inside else 0.0,
+        epsilon_linf=eps_linf,
         gws_volume_l1=l1.volume,
         gws_volume_linf=linf.volume,
         mu=mu,

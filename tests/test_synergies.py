@@ -1,0 +1,462 @@
+"""Synergy matrices: reading (CSV, NPY, NPZ, SynGrasp .mat), resolution, errors, hand maps."""
+
+from __future__ import annotations
+
+import copy
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.io
+
+from pingrasp.exceptions import PingraspError, SynergyError
+from pingrasp.hand import Hand, HandSpec, SynergyLink, resolve_hand_path
+from pingrasp.synergies import (
+    ENV_VAR,
+    SYNGRASP_JOINTS,
+    MappedSynergies,
+    SynergyBasis,
+    find_synergies,
+    load_csv,
+    load_mat,
+    load_npy,
+    load_npz,
+    load_synergies,
+    map_onto_hand,
+    read_synergies,
+    save_synergies,
+)
+
+CSV_NAME = "santello_synergies.csv"
+
+
+def _shared_csv() -> Path | None:
+    default = Path(__file__).resolve().parents[1].parent / "shared" / "data" / CSV_NAME
+    if default.is_file():
+        return default
+    env = os.environ.get("PINGRASP_SHARED")
+    if env:
+        for cand in (Path(env) / CSV_NAME, Path(env) / "data" / CSV_NAME):
+            if cand.is_file():
+                return cand
+    return None
+
+
+SHARED_CSV = _shared_csv()
+needs_shared = pytest.mark.skipif(
+    SHARED_CSV is None, reason=f"shared data ({CSV_NAME}) not found; set PINGRASP_SHARED"
+)
+
+
+@pytest.fixture(scope="module")
+def santello() -> SynergyBasis:
+    if SHARED_CSV is None:
+        pytest.skip(f"shared data ({CSV_NAME}) not found; set PINGRASP_SHARED")
+    return load_csv(SHARED_CSV)
+
+
+@pytest.fixture
+def synthetic() -> SynergyBasis:
+    rng = np.random.default_rng(7)
+    q, _ = np.linalg.qr(rng.standard_normal((20, 15)))
+    return SynergyBasis(
+        list(SYNGRASP_JOINTS),
+        rng.uniform(-1, 1, 20),
+        q,
+        np.linspace(3.0, 0.1, 15),
+        "synthetic",
+    )
+
+
+@pytest.fixture(scope="module")
+def hands() -> dict[str, Hand]:
+    return {"hand": Hand("hand"), "paradigmatic": Hand("paradigmatic")}
+
+
+@pytest.fixture(autouse=True)
+def _no_env(monkeypatch):
+    monkeypatch.delenv(ENV_VAR, raising=False)
+
+
+def _same(a: SynergyBasis, b: SynergyBasis, variance: bool = True) -> None:
+    assert a.joint_names == b.joint_names
+    np.testing.assert_array_equal(a.mean, b.mean)
+    np.testing.assert_array_equal(a.components, b.components)
+    if variance:
+        if a.variance is None:
+            assert b.variance is None
+        else:
+            np.testing.assert_array_equal(a.variance, b.variance)
+
+
+# -- the shared data ------------------------------------------------------------------------------
+
+
+def test_shared_csv_shape_and_structure(santello):
+    S, names = santello.components, santello.joint_names
+    assert S.shape == (20, 15) and santello.mean.shape == (20,)
+    assert santello.n_components == 15 and santello.variance is None
+    assert names == list(SYNGRASP_JOINTS)  # the CSV rows are SynGrasp's joint order
+    r = santello.row("middle_mcp_abduction")
+    assert np.all(S[r] == 0) and santello.mean[r] == 0
+    for f in ("index", "middle", "ring", "little"):
+        pip, dip = santello.row(f"{f}_pip_flexion"), santello.row(f"{f}_dip_flexion")
+        np.testing.assert_allclose(S[dip], 2 / 3 * S[pip], rtol=0, atol=1e-12)
+        assert abs(santello.mean[dip] - 2 / 3 * santello.mean[pip]) < 1e-12
+
+
+def test_shared_csv_orthonormality_as_measured(santello):
+    S, names = santello.components, santello.joint_names
+    G = S.T @ S
+    # Not orthonormal on the 20 joints: the copied DIP rows, the zero row and the
+    # absolute little-finger abduction stretch the columns (max |S^T S - I| = 0.62).
+    assert 0.5 < np.abs(G - np.eye(15)).max() < 0.7
+    sv = np.linalg.svd(S, compute_uv=False)
+    phi = (1 + 5**0.5) / 2
+    np.testing.assert_allclose(sv[[0, -1]], [phi, 1 / phi], atol=1e-9)
+    np.testing.assert_allclose(sv[1:5], np.sqrt(13 / 9), atol=1e-9)  # 1 + (2/3)^2: DIP = 2/3 PIP
+    np.testing.assert_allclose(sv[5:14], 1.0, atol=1e-9)
+    # S = T V with V (15 x 15) orthogonal: the 15 independent rows (no DIP, no middle
+    # abduction), little abduction taken relative to ring abduction, are orthonormal.
+    keep = [i for i, n in enumerate(names) if "dip" not in n and n != "middle_mcp_abduction"]
+    V = S[keep].copy()
+    kept = [names[i] for i in keep]
+    V[kept.index("little_mcp_abduction")] -= V[kept.index("ring_mcp_abduction")]
+    np.testing.assert_allclose(V.T @ V, np.eye(15), atol=1e-12)
+    np.testing.assert_allclose(V @ V.T, np.eye(15), atol=1e-12)
+
+
+def test_posture_and_select(santello):
+    np.testing.assert_array_equal(santello.posture(np.zeros(3)), santello.mean)
+    z = np.array([0.5, -0.2])
+    np.testing.assert_allclose(santello.posture(z), santello.mean + santello.select(2) @ z)
+    assert santello.select(15).shape == (20, 15) and santello.select(1).shape == (20, 1)
+    with pytest.raises(SynergyError, match="1..15"):
+        santello.posture(np.zeros(16))
+
+
+@pytest.mark.parametrize("n_z", [0, 16, -1])
+def test_select_bounds(santello, n_z):
+    with pytest.raises(SynergyError) as e:
+        santello.select(n_z)
+    msg = str(e.value)
+    assert f"n_z = {n_z}" in msg and "1..15" in msg and CSV_NAME in msg
+    assert isinstance(e.value, PingraspError)
+
+
+def test_select_rejects_non_integers(synthetic):
+    for bad in (2.0, "3", True):
+        with pytest.raises(SynergyError, match="integer"):
+            synthetic.select(bad)
+    assert synthetic.select(np.int64(4)).shape == (20, 4)
+
+
+# -- round trips ----------------------------------------------------------------------------------
+
+
+@needs_shared
+def test_round_trip_csv_of_shared_data(santello, tmp_path):
+    out = save_synergies(santello, tmp_path / "copy.csv")
+    _same(santello, load_csv(out))
+    # and the written file holds the same numbers as the original, cell by cell
+    orig = [line.split(",") for line in SHARED_CSV.read_text().split()]
+    back = [line.split(",") for line in out.read_text().split()]
+    assert len(orig) == len(back)
+    for a, b in zip(orig[1:], back[1:], strict=True):
+        assert a[0] == b[0] and [float(x) for x in a[1:]] == [float(x) for x in b[1:]]
+
+
+def test_round_trip_csv(synthetic, tmp_path):
+    _same(synthetic, read_synergies(save_synergies(synthetic, tmp_path / "s.csv")), False)
+
+
+def test_round_trip_npz(synthetic, tmp_path):
+    back = read_synergies(save_synergies(synthetic, tmp_path / "s.npz"))
+    _same(synthetic, back)
+    synthetic.variance = None
+    _same(synthetic, read_synergies(save_synergies(synthetic, tmp_path / "nov.npz")))
+
+
+def test_round_trip_npy_sidecar_and_argument(synthetic, tmp_path):
+    path = save_synergies(synthetic, tmp_path / "s.npy")
+    assert (tmp_path / "s.joints.txt").is_file()
+    _same(synthetic, read_synergies(path), False)
+    bare = tmp_path / "bare.npy"
+    np.save(bare, np.column_stack([synthetic.mean, synthetic.components]))
+    with pytest.raises(SynergyError, match=r"bare\.joints\.txt.*joint_names="):
+        load_npy(bare)
+    _same(synthetic, load_npy(bare, joint_names=list(SYNGRASP_JOINTS)), False)
+    with pytest.raises(SynergyError, match="3 joint names, but the matrix has 20 rows"):
+        load_npy(bare, joint_names=["a", "b", "c"])
+
+
+@pytest.mark.parametrize("qm_shape", [(20, 1), (1, 20)])
+def test_round_trip_mat(synthetic, tmp_path, qm_shape):
+    scipy.io.savemat(tmp_path / "S_matrix.mat", {"S": synthetic.components})
+    scipy.io.savemat(tmp_path / "qm.mat", {"qm": synthetic.mean.reshape(qm_shape)})
+    for given in (tmp_path, tmp_path / "S_matrix.mat", tmp_path / "qm.mat"):
+        back = read_synergies(given)
+        _same(synthetic, back, False)
+        assert back.joint_names == list(SYNGRASP_JOINTS)
+    names = [f"j{i}" for i in range(20)]
+    assert load_mat(tmp_path, joint_names=names).joint_names == names
+
+
+def test_mat_other_layouts_and_errors(synthetic, tmp_path):
+    one = tmp_path / "both.mat"  # a single file holding S and qm
+    scipy.io.savemat(one, {"S": synthetic.components, "qm": synthetic.mean})
+    _same(synthetic, read_synergies(one), False)
+    sub = tmp_path / "pair"
+    sub.mkdir()
+    scipy.io.savemat(sub / "S.mat", {"S": synthetic.components})
+    scipy.io.savemat(sub / "mean.mat", {"qm": synthetic.mean})
+    _same(synthetic, load_mat(sub / "S.mat", sub / "mean.mat"), False)
+    with pytest.raises(SynergyError, match=r"qm\.mat.*not found"):
+        read_synergies(sub / "S.mat")
+    with pytest.raises(SynergyError, match=r"no S_matrix\.mat in this folder"):
+        read_synergies(sub)
+    scipy.io.savemat(sub / "S_matrix.mat", {"X": synthetic.components})
+    scipy.io.savemat(sub / "qm.mat", {"qm": synthetic.mean})
+    with pytest.raises(SynergyError, match=r"no variable 'S'.*\['X'\]"):
+        read_synergies(sub)
+    scipy.io.savemat(sub / "S_matrix.mat", {"S": synthetic.components[:12]})
+    with pytest.raises(SynergyError, match="qm has shape"):
+        read_synergies(sub)
+    scipy.io.savemat(sub / "qm.mat", {"qm": synthetic.mean[:12]})
+    with pytest.raises(SynergyError, match="12 rows.*joint_names="):
+        read_synergies(sub)
+    assert read_synergies(sub, joint_names=[f"j{i}" for i in range(12)]).n_joints == 12
+
+
+def test_npz_missing_arrays(tmp_path):
+    p = tmp_path / "bad.npz"
+    np.savez(p, mean=np.zeros(3))
+    with pytest.raises(SynergyError, match=r"bad\.npz.*missing array.*components"):
+        load_npz(p)
+
+
+def test_unknown_suffix(tmp_path):
+    p = tmp_path / "s.txt"
+    p.write_text("x")
+    with pytest.raises(SynergyError, match=r"s\.txt.*unknown synergy file format.*\.csv"):
+        read_synergies(p)
+
+
+# -- resolution -----------------------------------------------------------------------------------
+
+
+def test_missing_matrix_message():
+    assert find_synergies() is None
+    with pytest.raises(SynergyError) as e:
+        load_synergies()
+    msg = str(e.value)
+    for needle in (
+        "does not ship",
+        "SynGrasp",
+        "SGsantelloSynergies",
+        "Santello",
+        "Flanders",
+        "Soechting",
+        "1998",
+        "[qm, S] = SGsantelloSynergies",
+        "save('S_matrix.mat', 'S')",
+        "save('qm.mat', 'qm')",
+        "scenario",
+        ENV_VAR,
+        "load_synergies(path)",
+    ):
+        assert needle in msg, needle
+
+
+def test_resolution_order(synthetic, tmp_path, monkeypatch):
+    a = save_synergies(synthetic, tmp_path / "a.csv")
+    b = save_synergies(synthetic, tmp_path / "b.npz")
+    c = save_synergies(synthetic, tmp_path / "c.npy")
+    monkeypatch.setenv(ENV_VAR, str(c))
+    assert find_synergies() == c
+    assert load_synergies().source == str(c)
+    assert find_synergies(scenario_value=b) == b
+    assert find_synergies(scenario_value="") == c  # an empty scenario value is not given
+    assert load_synergies(scenario_value=str(b)).source == str(b)
+    assert find_synergies(a, scenario_value=b) == a
+    assert load_synergies(a, scenario_value=b).source == str(a)
+    monkeypatch.setenv(ENV_VAR, "")
+    assert find_synergies() is None
+
+
+def test_nonexistent_paths(tmp_path, monkeypatch):
+    gone = tmp_path / "nowhere" / "S.csv"
+    with pytest.raises(SynergyError, match=r"nowhere/S\.csv.*path given"):
+        load_synergies(gone)
+    with pytest.raises(SynergyError, match=r"nowhere/S\.csv.*scenario"):
+        find_synergies(scenario_value=gone)
+    monkeypatch.setenv(ENV_VAR, str(gone))
+    with pytest.raises(SynergyError, match=rf"nowhere/S\.csv.*{ENV_VAR}"):
+        find_synergies()
+    with pytest.raises(SynergyError, match="empty path"):
+        load_synergies("")
+    with pytest.raises(SynergyError, match="not found"):
+        read_synergies(gone)
+
+
+# -- malformed CSVs -------------------------------------------------------------------------------
+
+GOOD = "joint,mean_rad,pc1,pc2\na,0.1,1.0,0.0\nb,0.2,0.0,1.0\n"
+
+
+def test_csv_tolerates_whitespace_comments_and_no_header(tmp_path):
+    p = tmp_path / "ws.csv"
+    p.write_text("# a comment\n  joint , mean_rad , pc1 , pc2 \n\n  a , 0.1 ,1.0, 0.0\nb,0.2,0,1\n")
+    basis = load_csv(p)
+    assert basis.joint_names == ["a", "b"]
+    np.testing.assert_array_equal(basis.components, np.eye(2))
+    p.write_text("a,0.1,1.0,0.0\nb,0.2,0.0,1.0\n")
+    assert load_csv(p).joint_names == ["a", "b"]
+
+
+@pytest.mark.parametrize(
+    "text, pattern",
+    [
+        (GOOD + "c,0.3,1.0\n", r"line 4: 3 columns, but line 1 has 4 \(ragged"),
+        (GOOD + "c,0.3,1.0,0.0,9\n", r"line 4: 5 columns"),
+        (GOOD + "a,0.3,1.0,0.0\n", r"line 4, column 1: duplicate joint name 'a' \(first on line 2"),
+        (GOOD + "c,0.3,x1,0.0\n", r"line 4, column 3 \('pc1'\): 'x1' is not a number"),
+        (GOOD + "c,nan,1.0,0.0\n", r"line 4, column 2 \('mean_rad'\): 'nan' is not finite"),
+        (GOOD + "c,0.3,1.0,inf\n", r"line 4, column 4 \('pc2'\): 'inf' is not finite"),
+        (GOOD + "c,0.3,,0.0\n", r"line 4, column 3 \('pc1'\): empty cell"),
+        (GOOD + ",0.3,1.0,0.0\n", r"line 4, column 1: empty joint name"),
+        ("a,0.1,1.0,0.0\nb,0.2,oops,1\n", r"line 2, column 3: 'oops' is not a number"),
+        ("0.1,1.0,0.0\n0.2,0.0,1.0\n", r"line 1, column 1: '0.1' is a number"),
+        ("joint,mean_rad,pc1\n", r"no data rows"),
+        ("a,0.1\n", r"line 1: 2 column\(s\)"),
+    ],
+    ids=[
+        "short-row",
+        "long-row",
+        "duplicate",
+        "non-numeric",
+        "nan",
+        "inf",
+        "empty-cell",
+        "empty-name",
+        "non-numeric-no-header",
+        "no-joint-column",
+        "header-only",
+        "too-few-columns",
+    ],
+)
+def test_malformed_csv(tmp_path, text, pattern):
+    p = tmp_path / "bad.csv"
+    p.write_text(text)
+    with pytest.raises(SynergyError, match=pattern) as e:
+        load_csv(p)
+    assert str(p) in str(e.value)
+
+
+def test_csv_not_text(tmp_path):
+    p = tmp_path / "bin.csv"
+    p.write_bytes(b"\xff\xfe\x00\x81\x00")
+    with pytest.raises(SynergyError, match=r"bin\.csv.*not a text"):
+        load_csv(p)
+
+
+def test_basis_validation():
+    with pytest.raises(SynergyError, match=r"src: duplicate joint name 'a'"):
+        SynergyBasis(["a", "a"], np.zeros(2), np.eye(2), None, "src")
+    with pytest.raises(SynergyError, match=r"src: mean of joint 'b' is not finite"):
+        SynergyBasis(["a", "b"], [0.0, np.nan], np.eye(2), None, "src")
+    with pytest.raises(SynergyError, match="src: components have shape"):
+        SynergyBasis(["a", "b"], np.zeros(2), np.eye(3), None, "src")
+    with pytest.raises(SynergyError, match="not ordered by decreasing variance"):
+        SynergyBasis(["a", "b"], np.zeros(2), np.eye(2), [1.0, 2.0], "src")
+
+
+# -- onto hands -----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["hand", "paradigmatic"])
+def test_identity_map_reorders_rows(santello, hands, name):
+    hand = hands[name]
+    m = map_onto_hand(santello, hand)
+    assert isinstance(m, MappedSynergies) and m.basis is santello
+    assert m.S.shape == (hand.n_joints, 15) and m.mean.shape == (hand.n_joints,)
+    assert m.dropped == [] and m.unmapped == []
+    expected_S = np.zeros_like(m.S)
+    expected_mean = np.zeros(hand.n_joints)
+    for joint, link in hand.spec.synergy_map.items():
+        expected_S[hand.v_index(joint)] = santello.components[santello.row(link.synergy)]
+        expected_mean[hand.v_index(joint)] = santello.mean[santello.row(link.synergy)]
+    np.testing.assert_array_equal(m.S, expected_S)
+    np.testing.assert_array_equal(m.mean, expected_mean)
+    # the hand's joint order is not the matrix's: the mapping really permutes rows
+    order = [santello.row(hand.spec.synergy_map[j].synergy) for j in hand.joint_names]
+    assert order != list(range(20))
+    assert [hand.v_index(j) for j in hand.joint_names] == list(range(20))
+    np.testing.assert_array_equal(m.S, santello.components[order])
+    np.testing.assert_array_equal(m.select(5), santello.components[order, :5])
+    z = np.array([0.3, -0.1, 0.2])
+    np.testing.assert_allclose(m.posture(z), santello.posture(z)[order])
+    with pytest.raises(SynergyError, match="1..15"):
+        m.select(16)
+
+
+def _hand_with(hands, synergy_map: dict[str, SynergyLink]) -> Hand:
+    base = hands["hand"].spec
+    spec = copy.deepcopy(base)
+    spec.synergy_map = synergy_map
+    assert isinstance(spec, HandSpec)
+    return Hand(resolve_hand_path("hand"), spec)
+
+
+def test_sign_and_offset(santello, hands):
+    base = hands["hand"].spec.synergy_map
+    joint = "thumb_mcp"
+    changed = dict(base)
+    changed[joint] = SynergyLink(base[joint].synergy, -1.0, 0.3)
+    hand = _hand_with(hands, changed)
+    m0 = map_onto_hand(santello, hands["hand"])
+    m = map_onto_hand(santello, hand)
+    j, r = hand.v_index(joint), santello.row(base[joint].synergy)
+    np.testing.assert_array_equal(m.S[j], -santello.components[r])
+    assert m.mean[j] == -santello.mean[r] + 0.3
+    others = [i for i in range(hand.n_joints) if i != j]
+    np.testing.assert_array_equal(m.S[others], m0.S[others])
+    np.testing.assert_array_equal(m.mean[others], m0.mean[others])
+
+
+def test_dropped_unmapped_and_copies(santello, hands):
+    base = hands["hand"].spec.synergy_map
+    smap = {j: link for j, link in base.items() if not j.startswith("ring_")}
+    smap["little_mcp_abd"] = SynergyLink("wrist_flexion", 1.0, 0.0)  # not in the matrix
+    smap["index_dip"] = SynergyLink("index_pip_flexion", 1.0, 0.0)  # a copy of the PIP row
+    hand = _hand_with(hands, smap)
+    m = map_onto_hand(santello, hand)
+    ring = ["ring_mcp_abd", "ring_mcp_flex", "ring_pip", "ring_dip"]
+    assert sorted(m.unmapped) == sorted(ring + ["little_mcp_abd"])
+    assert m.dropped == [
+        "index_dip_flexion",
+        "ring_mcp_abduction",
+        "ring_mcp_flexion",
+        "ring_pip_flexion",
+        "ring_dip_flexion",
+        "little_mcp_abduction",
+    ]
+    rest = hand.rest_posture()
+    for joint in m.unmapped:
+        i = hand.v_index(joint)
+        assert np.all(m.S[i] == 0) and m.mean[i] == rest[i]
+    pip = santello.components[santello.row("index_pip_flexion")]
+    np.testing.assert_array_equal(m.S[hand.v_index("index_dip")], pip)
+    np.testing.assert_array_equal(m.S[hand.v_index("index_pip")], pip)
+
+
+def test_no_matching_rows(santello, hands):
+    hand = _hand_with(hands, {"thumb_mcp": SynergyLink("nonsense", 1.0, 0.0)})
+    with pytest.raises(SynergyError) as e:
+        map_onto_hand(santello, hand)
+    msg = str(e.value)
+    assert "hand.toml" in msg and "no [synergy_map] entries matching" in msg
+    assert "nonsense" in msg and "thumb_cmc_abduction" in msg
+    with pytest.raises(SynergyError, match=r"the spec maps to: none"):
+        map_onto_hand(santello, _hand_with(hands, {}))
