@@ -101,12 +101,12 @@ class HandSpec:
                 entry = {"synergy": entry}
             if not isinstance(entry, dict) or "synergy" not in entry:
                 raise SpecError(where, f"[synergy_map] {joint}: expected {{ synergy = NAME, ... }}")
-            sign = float(entry.get("sign", 1.0))
-            if sign not in (1.0, -1.0):
-                raise SpecError(where, f"[synergy_map] {joint}: sign must be +1 or -1, got {sign}")
-            spec.synergy_map[joint] = SynergyLink(
-                str(entry["synergy"]), sign, float(entry.get("offset", 0.0))
-            )
+            sign = entry.get("sign", 1.0)
+            if isinstance(sign, bool) or sign not in (1, -1):
+                msg = f"[synergy_map] {joint}: sign must be +1 or -1, got {sign!r}"
+                raise SpecError(where, msg)
+            offset = _number(where, f"[synergy_map] {joint}: offset", entry.get("offset", 0.0))
+            spec.synergy_map[joint] = SynergyLink(str(entry["synergy"]), float(sign), offset)
         coord = data.get("coordination", {})
         for i, r in enumerate(coord.get("ratio", [])):
             try:
@@ -127,8 +127,14 @@ class HandSpec:
                 raise SpecError(where, f"[[coordination.band]] #{i + 1}: max_difference {d} < 0")
             spec.bands.append(BandCoupling(a, bb, d))
         for joint, value in data.get("posture", {}).items():
-            spec.posture[joint] = float(value)
+            spec.posture[joint] = _number(where, f"[posture] {joint}", value)
         return spec
+
+
+def _number(where, what: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SpecError(where, f"{what} must be a number, got {value!r}")
+    return float(value)
 
 
 @dataclass
@@ -261,7 +267,9 @@ class Hand:
                 out.append(n)
             else:
                 raise LinkNotFound(
-                    self._spec_where(), n, list(self.spec.contacts) + self.link_names,
+                    self._spec_where(),
+                    n,
+                    list(self.spec.contacts) + self.link_names,
                     "a contact is a role of the spec's [contacts] or a link name",
                 )
         return out
@@ -352,8 +360,9 @@ class Hand:
         objs = [o for o in self.collision_model.geometryObjects if o.parentFrame == fid]
         if not objs:
             raise ContactGeometryError(
-                link, "has no collision geometry; a contact link needs a cylinder, capsule or "
-                "sphere <collision> in the URDF"
+                link,
+                "has no collision geometry; a contact link needs a cylinder, capsule or "
+                "sphere <collision> in the URDF",
             )
         for obj in objs:
             kind = type(obj.geometry).__name__.lower()

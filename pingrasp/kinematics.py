@@ -39,7 +39,7 @@ SUPPORTED = (
 
 
 def joint_kind(jmodel) -> tuple[str, np.ndarray | None]:
-    """('revolute' | 'continuous' | 'prismatic' | 'freeflyer' | 'spherical' | 'translation', axis)."""
+    """(kind, axis): revolute, continuous, prismatic, freeflyer, spherical or translation."""
     short = jmodel.shortname()
     if short in ("JointModelRX", "JointModelRY", "JointModelRZ"):
         return "revolute", np.array(_AXES[short[-1]])
@@ -48,7 +48,8 @@ def joint_kind(jmodel) -> tuple[str, np.ndarray | None]:
     if short in ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ"):
         return "continuous", np.array(_AXES[short[-1]])
     if short == "JointModelRevoluteUnboundedUnaligned":
-        return "continuous", np.array(jmodel.extract().axis, dtype=float)
+        # the bindings expose no .axis for this joint; its motion subspace S is [0; axis]
+        return "continuous", np.array(jmodel.createData().S, dtype=float).ravel()[3:6]
     if short in ("JointModelPX", "JointModelPY", "JointModelPZ"):
         return "prismatic", np.array(_AXES[short[-1]])
     if short == "JointModelPrismaticUnaligned":
@@ -301,7 +302,9 @@ class SymbolicKinematics:
     def joint_placements_numeric(self, q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
         out = self.function("joints")(np.asarray(q, dtype=float))
         out = out if isinstance(out, (list, tuple)) else [out]
-        return [(np.array(out[2 * k]), np.array(out[2 * k + 1]).ravel()) for k in range(len(out) // 2)]
+        return [
+            (np.array(out[2 * k]), np.array(out[2 * k + 1]).ravel()) for k in range(len(out) // 2)
+        ]
 
 
 def _as_casadi(x):

@@ -201,7 +201,7 @@ class Cylinder(GraspObject):
         return radial
 
     def coal_shape(self):
-        return coal.Cylinder(self.radius, self.length / 2)
+        return coal.Cylinder(self.radius, self.length)  # coal takes the full length
 
     def contains(self, x):
         d = np.asarray(x) - self.position

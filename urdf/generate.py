@@ -131,11 +131,20 @@ def to_xml(robot: RobotDef) -> str:
         if link.mass > 0.0:
             inertial = ET.SubElement(el, "inertial")
             g = link.geom
-            ET.SubElement(inertial, "origin", xyz=_vec(link.com), rpy=_vec(g.rpy if g else (0, 0, 0)))
+            ET.SubElement(
+                inertial, "origin", xyz=_vec(link.com), rpy=_vec(g.rpy if g else (0, 0, 0))
+            )
             ET.SubElement(inertial, "mass", value=_fmt(link.mass))
             ixx, iyy, izz = _inertia(link)
             ET.SubElement(
-                inertial, "inertia", ixx=_fmt(ixx), ixy="0", ixz="0", iyy=_fmt(iyy), iyz="0", izz=_fmt(izz)
+                inertial,
+                "inertia",
+                ixx=_fmt(ixx),
+                ixy="0",
+                ixz="0",
+                iyy=_fmt(iyy),
+                iyz="0",
+                izz=_fmt(izz),
             )
         if link.geom is not None:
             for tag in ("visual", "collision"):
@@ -237,26 +246,53 @@ def human_hand() -> RobotDef:
     tilt = PI / 2 - NINO_ANGLE
     r.links.append(LinkDef("thumb_cmc_link"))
     r.joints.append(
-        JointDef("thumb_cmc_abd", "palm", "thumb_cmc_link", xyz=THUMB_CMC, axis=(0, 0, 1),
-                 lower=a1[0], upper=a1[1])
+        JointDef(
+            "thumb_cmc_abd",
+            "palm",
+            "thumb_cmc_link",
+            xyz=THUMB_CMC,
+            axis=(0, 0, 1),
+            lower=a1[0],
+            upper=a1[1],
+        )
     )
     # axis 2 = (-cos(tilt), 0, sin(tilt)): in the x-z plane, at NINO_ANGLE to axis 1;
     # the common perpendicular of the two axes is y, along which axis 2 is offset
     r.links.append(_phalanx("thumb_metacarpal", lm, rm))
     r.joints.append(
-        JointDef("thumb_cmc_flex", "thumb_cmc_link", "thumb_metacarpal",
-                 xyz=(0.0, NINO_OFFSET, 0.0), axis=(-math.cos(tilt), 0.0, math.sin(tilt)),
-                 lower=a2[0], upper=a2[1])
+        JointDef(
+            "thumb_cmc_flex",
+            "thumb_cmc_link",
+            "thumb_metacarpal",
+            xyz=(0.0, NINO_OFFSET, 0.0),
+            axis=(-math.cos(tilt), 0.0, math.sin(tilt)),
+            lower=a2[0],
+            upper=a2[1],
+        )
     )
     r.links.append(_phalanx("thumb_proximal", lp, rp))
     r.joints.append(
-        JointDef("thumb_mcp", "thumb_metacarpal", "thumb_proximal", xyz=(0.0, lm, 0.0),
-                 axis=(-1, 0, 0), lower=a3[0], upper=a3[1])
+        JointDef(
+            "thumb_mcp",
+            "thumb_metacarpal",
+            "thumb_proximal",
+            xyz=(0.0, lm, 0.0),
+            axis=(-1, 0, 0),
+            lower=a3[0],
+            upper=a3[1],
+        )
     )
     r.links.append(_phalanx("thumb_distal", ld, rd))
     r.joints.append(
-        JointDef("thumb_ip", "thumb_proximal", "thumb_distal", xyz=(0.0, lp, 0.0),
-                 axis=(-1, 0, 0), lower=a4[0], upper=a4[1])
+        JointDef(
+            "thumb_ip",
+            "thumb_proximal",
+            "thumb_distal",
+            xyz=(0.0, lp, 0.0),
+            axis=(-1, 0, 0),
+            lower=a4[0],
+            upper=a4[1],
+        )
     )
 
     # fingers: cardan MCP (abduction about the palm normal, then flexion about -x,
@@ -267,23 +303,50 @@ def human_hand() -> RobotDef:
         lab, lfl, lpip, ldip = FINGER_LIMITS[f]
         r.links.append(LinkDef(f"{f}_mcp_link"))
         r.joints.append(
-            JointDef(f"{f}_mcp_abd", "palm", f"{f}_mcp_link", xyz=MCP[f], axis=(0, 0, 1),
-                     lower=lab[0], upper=lab[1])
+            JointDef(
+                f"{f}_mcp_abd",
+                "palm",
+                f"{f}_mcp_link",
+                xyz=MCP[f],
+                axis=(0, 0, 1),
+                lower=lab[0],
+                upper=lab[1],
+            )
         )
         r.links.append(_phalanx(f"{f}_proximal", lp, rp))
         r.joints.append(
-            JointDef(f"{f}_mcp_flex", f"{f}_mcp_link", f"{f}_proximal", axis=(-1, 0, 0),
-                     lower=lfl[0], upper=lfl[1])
+            JointDef(
+                f"{f}_mcp_flex",
+                f"{f}_mcp_link",
+                f"{f}_proximal",
+                axis=(-1, 0, 0),
+                lower=lfl[0],
+                upper=lfl[1],
+            )
         )
         r.links.append(_phalanx(f"{f}_middle", lmid, rmid))
         r.joints.append(
-            JointDef(f"{f}_pip", f"{f}_proximal", f"{f}_middle", xyz=(0.0, lp, 0.0),
-                     axis=(-1, 0, 0), lower=lpip[0], upper=lpip[1])
+            JointDef(
+                f"{f}_pip",
+                f"{f}_proximal",
+                f"{f}_middle",
+                xyz=(0.0, lp, 0.0),
+                axis=(-1, 0, 0),
+                lower=lpip[0],
+                upper=lpip[1],
+            )
         )
         r.links.append(_phalanx(f"{f}_distal", ld, rd))
         r.joints.append(
-            JointDef(f"{f}_dip", f"{f}_middle", f"{f}_distal", xyz=(0.0, lmid, 0.0),
-                     axis=(-1, 0, 0), lower=ldip[0], upper=ldip[1])
+            JointDef(
+                f"{f}_dip",
+                f"{f}_middle",
+                f"{f}_distal",
+                xyz=(0.0, lmid, 0.0),
+                axis=(-1, 0, 0),
+                lower=ldip[0],
+                upper=ldip[1],
+            )
         )
     return r
 
@@ -333,8 +396,16 @@ def paradigmatic_hand() -> RobotDef:
                 link = LinkDef(child)  # a = 0: the massless cross of a universal joint
             r.links.append(link)
             r.joints.append(
-                JointDef(f"{f}_joint{k}", parent, child, xyz=xyz, rpy=rpy, axis=(0, 0, 1),
-                         lower=-PARADIGMATIC_LIMIT, upper=PARADIGMATIC_LIMIT)
+                JointDef(
+                    f"{f}_joint{k}",
+                    parent,
+                    child,
+                    xyz=xyz,
+                    rpy=rpy,
+                    axis=(0, 0, 1),
+                    lower=-PARADIGMATIC_LIMIT,
+                    upper=PARADIGMATIC_LIMIT,
+                )
             )
             parent, xyz, rpy = child, (length, 0.0, d * MM), (alpha, 0.0, 0.0)
         r.links.append(LinkDef(f"{f}_tip"))

@@ -1,0 +1,305 @@
+"""Grasp scenarios (TOML): hand, object, contacts, objective, model (n_z or full), N.
+
+A scenario file, e.g. ``scenarios/tripod.toml``::
+
+    [scenario]
+    name = "tripod"
+    hand = "hand"                 # built-in name, or a URDF / spec path (relative to this file)
+    contacts = ["thumb", "index", "middle"]   # spec roles or link names
+    objective = "j1+j2"           # or "j1"
+    model = "synergy"             # or "full"
+    n_z = 15
+    nodes = 10
+    # synergy_file = "path/to/santello_synergies.csv"   (else $PINGRASP_SYNERGIES)
+
+    [object]
+    type = "sphere"
+    radius = 0.03
+    position = [0.0, 0.0, 0.0]
+
+    [initial]                     # the hand placed away from the object
+    wrist_position = [0.03, -0.09, 0.10]
+    wrist_rpy = [0.0, 0.0, 0.0]
+    posture = "mean"              # "mean" (synergy mean; rest posture without synergies) or "rest"
+
+    [bounds]                      # optional: totals of the per-node increment bounds
+    [solver]                      # optional: IPOPT settings (SolverOptions)
+
+Units: metres and radians throughout.
+"""
+
+from __future__ import annotations
+
+import copy
+import sys
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import PingraspError, ScenarioError
+from .hand import Hand, resolve_hand_path
+from .objectives import check_objective
+from .objects import GraspObject, make_object, rotation_from_rpy
+from .problem import GraspProblem, ReachBounds, SolverOptions
+from .result import GraspResult
+from .verify import verify_grasp
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+BUILTIN_DIR = Path(__file__).resolve().parent / "scenarios"
+SECTIONS = {"scenario", "object", "initial", "bounds", "solver"}
+SCENARIO_KEYS = {"name", "description", "hand", "spec", "contacts", "objective", "model", "n_z",
+                 "nodes", "synergy_file"}  # fmt: skip
+
+
+def resolve_scenario_path(name_or_path: str | Path) -> Path:
+    """A built-in scenario name ('tripod', 'prismatic') or a path."""
+    p = Path(name_or_path)
+    if not p.suffix and (BUILTIN_DIR / f"{p}.toml").is_file():
+        return BUILTIN_DIR / f"{p}.toml"
+    return p
+
+
+@dataclass
+class Scenario:
+    """A grasp to compute: everything the NLP and its solve need (SI units)."""
+
+    name: str
+    hand: str
+    contacts: list[str]
+    object: dict
+    objective: str = "j1+j2"
+    model: str = "synergy"
+    n_z: int | None = 15
+    nodes: int = 10
+    spec: str | None = None
+    synergy_file: str | None = None
+    wrist_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    wrist_rpy: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    posture: str = "mean"
+    bounds: ReachBounds = field(default_factory=ReachBounds)
+    solver: SolverOptions = field(default_factory=SolverOptions)
+    description: str = ""
+    path: Path | None = None
+
+    # -- loading ---------------------------------------------------------------------------
+    @classmethod
+    def load(cls, path: str | Path, **overrides) -> Scenario:
+        path = resolve_scenario_path(path)
+        if not path.is_file():
+            raise ScenarioError(f"{path}: scenario file not found")
+        try:
+            data = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ScenarioError(f"{path}: malformed TOML: {exc}") from None
+        try:
+            sc = cls.from_dict(data, base=path.parent)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{path}: {exc}") from None
+        sc.path = path
+        return sc.replace(**overrides) if overrides else sc
+
+    @classmethod
+    def from_dict(cls, data: dict, base: Path | None = None) -> Scenario:
+        base = base or Path.cwd()
+        unknown = set(data) - SECTIONS
+        if unknown:
+            raise ScenarioError(f"unknown section(s) {sorted(unknown)}; known: {sorted(SECTIONS)}")
+        s = dict(data.get("scenario", {}))
+        bad = set(s) - SCENARIO_KEYS
+        if bad:
+            raise ScenarioError(
+                f"[scenario] unknown key(s) {sorted(bad)}; known: {sorted(SCENARIO_KEYS)}"
+            )
+        if "object" not in data:
+            raise ScenarioError("an [object] section is required")
+        hand = str(s.get("hand", "hand"))
+        hand = _relative(hand, base) if hand not in ("hand", "paradigmatic") else hand
+        init = dict(data.get("initial", {}))
+        sc = cls(
+            name=str(s.get("name", "scenario")),
+            description=str(s.get("description", "")),
+            hand=hand,
+            spec=_relative(s["spec"], base) if "spec" in s else None,
+            contacts=list(s.get("contacts", ["thumb", "index", "middle"])),
+            object=dict(data["object"]),
+            objective=str(s.get("objective", "j1+j2")),
+            model=str(s.get("model", "synergy")),
+            n_z=s.get("n_z", 15),
+            nodes=s.get("nodes", 10),
+            synergy_file=_relative(s["synergy_file"], base) if "synergy_file" in s else None,
+            wrist_position=np.asarray(init.pop("wrist_position", [0, 0, 0]), dtype=float),
+            wrist_rpy=np.asarray(init.pop("wrist_rpy", [0, 0, 0]), dtype=float),
+            posture=str(init.pop("posture", "mean")),
+            bounds=_dataclass_from(ReachBounds, data.get("bounds", {}), "[bounds]"),
+            solver=_dataclass_from(SolverOptions, data.get("solver", {}), "[solver]"),
+        )
+        if init:
+            raise ScenarioError(f"[initial] unknown key(s) {sorted(init)}")
+        sc.validate()
+        return sc
+
+    def replace(self, **changes) -> Scenario:
+        """A copy with some fields changed (None values are ignored), validated."""
+        new = copy.deepcopy(self)
+        for k, v in changes.items():
+            if v is None:
+                continue
+            if k not in {f.name for f in fields(self)}:
+                raise ScenarioError(f"no scenario setting {k!r}")
+            setattr(new, k, v)
+        if changes.get("model") == "full":
+            new.n_z = None
+        elif changes.get("n_z") is not None:
+            new.model = "synergy"
+        new.validate()
+        return new
+
+    def validate(self) -> None:
+        self.objective = check_objective(self.objective)
+        if self.model not in ("synergy", "full"):
+            raise ScenarioError(f"model must be 'synergy' or 'full', got {self.model!r}")
+        if self.model == "full":
+            self.n_z = None
+        elif isinstance(self.n_z, bool) or not isinstance(self.n_z, (int, np.integer)):
+            raise ScenarioError(f"n_z must be a whole number of synergies, got {self.n_z!r}")
+        if isinstance(self.nodes, bool) or not isinstance(self.nodes, (int, np.integer)):
+            raise ScenarioError(f"nodes must be a whole number >= 1, got {self.nodes!r}")
+        if self.nodes < 1:
+            raise ScenarioError(f"nodes must be >= 1, got {self.nodes}")
+        if self.posture not in ("mean", "rest"):
+            raise ScenarioError(f"[initial] posture must be 'mean' or 'rest', got {self.posture!r}")
+        for name in ("wrist_position", "wrist_rpy"):
+            v = np.asarray(getattr(self, name), dtype=float)
+            if v.shape != (3,) or not np.all(np.isfinite(v)):
+                raise ScenarioError(f"[initial] {name} must be 3 finite numbers, got {v.tolist()}")
+        make_object(self.object)  # validates type, dimensions and pose
+
+    # -- what it builds ------------------------------------------------------------------------
+    def make_object(self) -> GraspObject:
+        return make_object(self.object)
+
+    def load_hand(self) -> Hand:
+        return Hand(resolve_hand_path(self.hand), self.spec)
+
+    def load_synergies(self, hand: Hand):
+        """The synergy matrix mapped onto the hand, or None for the full model."""
+        from .synergies import load_synergies, map_onto_hand
+
+        if self.model == "full":
+            return None
+        return map_onto_hand(load_synergies(scenario_value=self.synergy_file), hand)
+
+    def initial_configuration(self, hand: Hand, synergies=None) -> np.ndarray:
+        """q_0: the wrist placed as the scenario says, fingers in the mean (or rest) posture."""
+        if self.posture == "mean" and synergies is not None:
+            joints = np.asarray(synergies.mean, dtype=float)
+        else:
+            joints = hand.rest_posture()
+        wrist = pin.SE3(rotation_from_rpy(self.wrist_rpy), np.asarray(self.wrist_position, float))
+        return hand.configuration(joints, wrist)
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "hand": self.hand,
+            "contacts": self.contacts,
+            "object": {
+                k: (list(v) if isinstance(v, (list, tuple)) else v) for k, v in self.object.items()
+            },
+            "objective": self.objective,
+            "model": self.model,
+            "n_z": self.n_z,
+            "nodes": self.nodes,
+            "wrist_position": np.asarray(self.wrist_position).tolist(),
+            "wrist_rpy": np.asarray(self.wrist_rpy).tolist(),
+            "posture": self.posture,
+        }
+
+
+class Solver:
+    """Solves scenarios, reusing one NLP per structure (hand, object, contacts, n_z, N, objective).
+
+    Hands and synergy matrices are loaded once per source as well.  This is what
+    the command line, the sweep and the examples use.
+    """
+
+    def __init__(self):
+        self._hands: dict = {}
+        self._synergies: dict = {}
+        self._problems: dict = {}
+
+    def hand(self, sc: Scenario) -> Hand:
+        key = (str(sc.hand), str(sc.spec))
+        if key not in self._hands:
+            self._hands[key] = sc.load_hand()
+        return self._hands[key]
+
+    def synergies(self, sc: Scenario, hand: Hand):
+        if sc.model == "full":
+            return None
+        key = (str(sc.hand), str(sc.spec), str(sc.synergy_file))
+        if key not in self._synergies:
+            self._synergies[key] = sc.load_synergies(hand)
+        return self._synergies[key]
+
+    def problem(self, sc: Scenario) -> GraspProblem:
+        hand = self.hand(sc)
+        syn = self.synergies(sc, hand)
+        obj = sc.make_object()
+        key = (str(sc.hand), str(sc.spec), str(sc.synergy_file), type(obj), tuple(sc.contacts),
+               sc.n_z, sc.nodes, sc.objective, repr(sc.bounds), repr(sc.solver))  # fmt: skip
+        if key not in self._problems:
+            self._problems[key] = GraspProblem(
+                hand, type(obj), sc.contacts, synergies=syn, n_z=sc.n_z, nodes=sc.nodes,
+                objective=sc.objective, bounds=sc.bounds, options=sc.solver,
+            )  # fmt: skip
+        return self._problems[key]
+
+    def solve(self, sc: Scenario, x0: np.ndarray | None = None) -> GraspResult:
+        """Solve one scenario and check the answer with coal."""
+        prob = self.problem(sc)
+        hand = prob.hand
+        obj = sc.make_object()
+        q0 = sc.initial_configuration(hand, prob.synergies)
+        result = prob.solve(obj, q0, x0=x0)
+        result.verification = verify_grasp(hand, result.q_final, obj, prob.contact_links)
+        result.info["scenario"] = sc.to_dict()
+        return result
+
+
+def solve(scenario: str | Path | Scenario, **overrides) -> GraspResult:
+    """One grasp: ``solve("tripod", n_z=5)``; see :class:`Scenario` for the settings."""
+    sc = scenario if isinstance(scenario, Scenario) else Scenario.load(scenario)
+    if overrides:
+        sc = sc.replace(**overrides)
+    return Solver().solve(sc)
+
+
+def _relative(value: str, base: Path) -> str:
+    p = Path(str(value))
+    return str(p if p.is_absolute() else (base / p))
+
+
+def _dataclass_from(cls, values: dict, where: str):
+    names = {f.name for f in fields(cls)}
+    bad = set(values) - names
+    if bad:
+        raise ScenarioError(f"{where} unknown key(s) {sorted(bad)}; known: {sorted(names)}")
+    try:
+        obj = cls(**values)
+    except TypeError as exc:  # pragma: no cover - guarded above
+        raise ScenarioError(f"{where}: {exc}") from None
+    for f in fields(obj):
+        v = getattr(obj, f.name)
+        if isinstance(v, float) and not (np.isfinite(v) and v > 0) and f.name != "extra":
+            raise ScenarioError(f"{where} {f.name} must be a positive number, got {v}")
+    return obj
+
+
+__all__ = ["Scenario", "Solver", "solve", "resolve_scenario_path", "PingraspError"]

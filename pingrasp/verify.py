@@ -1,0 +1,80 @@
+"""Independent check of a grasp with coal: distances of the hand's collision shapes to the object.
+
+The NLP knows the contact points only through its own closed-form surfaces;
+this check uses coal's GJK/EPA on the collision geometry that Pinocchio loaded
+from the URDF, so a mistake in either shows up as a disagreement.
+
+* contact gap: the separation max(0, d) of each contact link's shape from the
+  object, d the signed distance (0 when the contact is closed; a digit that
+  penetrates also has gap 0 and shows in the penetration instead);
+* penetration: minus the smallest signed distance over every hand link
+  (0 when nothing penetrates).  Units: metres.
+"""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from .hand import Hand
+from .objects import GraspObject
+
+
+def _request(gjk_tolerance: float = 1e-12, epa_tolerance: float = 1e-8) -> coal.DistanceRequest:
+    # separation to 1e-12 m; EPA (penetration depth) fails outright, returning -DBL_MAX,
+    # when asked for much below 1e-8 on cylinder pairs
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    req.gjk_tolerance = gjk_tolerance
+    req.epa_tolerance = epa_tolerance
+    req.gjk_max_iterations = 1000
+    req.epa_max_iterations = 1000
+    return req
+
+
+def signed_distance(shape1, tf1, shape2, tf2) -> float:
+    """coal's signed distance [m], retried with looser tolerances if EPA fails."""
+    for req in (_request(), _request(1e-9, 1e-6)):
+        d = coal.distance(shape1, tf1, shape2, tf2, req, coal.DistanceResult())
+        if np.isfinite(d) and abs(d) < 1e3:
+            return float(d)
+    creq = coal.CollisionRequest()
+    creq.enable_contact = True
+    cres = coal.CollisionResult()
+    if coal.collide(shape1, tf1, shape2, tf2, creq, cres):
+        return float(-abs(cres.getContact(0).penetration_depth))
+    return float("nan")
+
+
+def link_distances(hand: Hand, q: np.ndarray, obj: GraspObject) -> dict[str, float]:
+    """Signed distance [m] of every collision shape of the hand to the object, by link name."""
+    model, gmodel = hand.model, hand.collision_model
+    data, gdata = model.createData(), gmodel.createData()
+    pin.forwardKinematics(model, data, np.asarray(q, dtype=float))
+    pin.updateGeometryPlacements(model, data, gmodel, gdata)
+    oshape = obj.coal_shape()
+    otf = coal.Transform3s(obj.rotation, obj.position)
+    out: dict[str, float] = {}
+    for k, g in enumerate(gmodel.geometryObjects):
+        M = gdata.oMg[k]
+        d = signed_distance(g.geometry, coal.Transform3s(M.rotation, M.translation), oshape, otf)
+        link = model.frames[g.parentFrame].name
+        out[link] = min(out.get(link, np.inf), float(d))
+    return out
+
+
+def verify_grasp(hand: Hand, q: np.ndarray, obj: GraspObject, contact_links: list[str]) -> dict:
+    """The coal report stored with every result (see module docstring)."""
+    dist = link_distances(hand, q, obj)
+    gaps = {link: dist[link] for link in contact_links if link in dist}
+    worst = min(dist, key=dist.get)
+    return {
+        "contact_gaps": gaps,
+        "max_contact_gap": float(max(max(v, 0.0) for v in gaps.values())) if gaps else None,
+        "link_distances": dist,
+        "min_distance": float(dist[worst]),
+        "min_distance_link": worst,
+        "max_penetration": float(max(0.0, -dist[worst])),
+        "penetrating_links": sorted(k for k, v in dist.items() if v < -1e-6),
+    }
