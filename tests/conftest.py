@@ -1,0 +1,43 @@
+"""Shared fixtures: the repository's hands and the Santello matrix from ../shared/data."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def shared_data_dir() -> Path | None:
+    """../shared/data beside the repository, or $PINGRASP_SHARED."""
+    for cand in (REPO.parent / "shared" / "data", os.environ.get("PINGRASP_SHARED")):
+        if cand and (Path(cand) / "santello_synergies.csv").is_file():
+            return Path(cand)
+    return None
+
+
+SANTELLO = (shared_data_dir() or Path("/nonexistent")) / "santello_synergies.csv"
+
+
+@pytest.fixture(scope="session")
+def santello_csv() -> Path:
+    if not SANTELLO.is_file():
+        pytest.skip("the Santello matrix (../shared/data/santello_synergies.csv) is not here")
+    return SANTELLO
+
+
+@pytest.fixture
+def with_santello(monkeypatch, santello_csv):
+    """Point PINGRASP_SYNERGIES at the shared Santello CSV for one test."""
+    monkeypatch.setenv("PINGRASP_SYNERGIES", str(santello_csv))
+    return santello_csv
+
+
+@pytest.fixture(scope="session")
+def solver():
+    """One Solver for the session, so NLPs are built once per structure."""
+    from pingrasp.scenario import Solver
+
+    return Solver()

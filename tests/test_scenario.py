@@ -1,0 +1,90 @@
+"""Scenario files: loading, overrides, validation with clear messages."""
+
+import numpy as np
+import pytest
+
+from pingrasp.exceptions import ScenarioError, SynergyError
+from pingrasp.scenario import Scenario, Solver, resolve_scenario_path, solve
+
+
+def test_builtin_scenarios_load():
+    for name in ("tripod", "prismatic"):
+        sc = Scenario.load(name)
+        assert sc.contacts == ["thumb", "index", "middle"]
+        assert sc.objective == "j1+j2" and sc.n_z == 15 and sc.nodes >= 10
+        assert resolve_scenario_path(name).is_file()
+    assert Scenario.load("prismatic").make_object().kind == "cylinder"
+
+
+def test_replace_switches_models():
+    sc = Scenario.load("tripod")
+    assert sc.replace(model="full").n_z is None
+    s5 = sc.replace(model="full").replace(n_z=5)
+    assert s5.model == "synergy" and s5.n_z == 5
+    assert sc.replace(objective="J1").objective == "j1"
+
+
+def test_solve_function_full_model_without_synergy_file(monkeypatch):
+    monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
+    r = solve("tripod", model="full", objective="j1")
+    assert r.converged and r.model == "full"
+
+
+def test_missing_synergy_matrix_says_where_it_comes_from(monkeypatch):
+    monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
+    with pytest.raises(SynergyError, match="SGsantelloSynergies"):
+        Solver().solve(Scenario.load("tripod"))
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "s.toml"
+    p.write_text(text)
+    return p
+
+
+BASE = """
+[scenario]
+name = "t"
+{extra}
+[object]
+type = "sphere"
+radius = {radius}
+"""
+
+
+@pytest.mark.parametrize(
+    "extra, radius, message",
+    [
+        ("", "-0.01", "radius must be a positive"),
+        ('objective = "j9"', "0.03", "objective must be one of"),
+        ('model = "half"', "0.03", "model must be"),
+        ("n_z = 2.5", "0.03", "n_z must be a whole number"),
+        ("nodes = 0", "0.03", "nodes must be >= 1"),
+        ("colour = 1", "0.03", "unknown key"),
+    ],
+)
+def test_bad_scenarios(tmp_path, extra, radius, message):
+    p = _write(tmp_path, BASE.format(extra=extra, radius=radius))
+    with pytest.raises(ScenarioError, match=message) as exc:
+        Scenario.load(p)
+    assert str(p) in str(exc.value)
+
+
+def test_missing_and_malformed_files(tmp_path):
+    with pytest.raises(ScenarioError, match="scenario file not found"):
+        Scenario.load(tmp_path / "none.toml")
+    with pytest.raises(ScenarioError, match="malformed TOML"):
+        Scenario.load(_write(tmp_path, "[scenario\nname="))
+    with pytest.raises(ScenarioError, match=r"\[object\] section is required"):
+        Scenario.load(_write(tmp_path, "[scenario]\nname='x'\n"))
+    with pytest.raises(ScenarioError, match="wrist_position must be 3 finite"):
+        Scenario.load("tripod").replace(wrist_position=np.array([0, np.nan, 0]))
+
+
+def test_initial_configuration_places_the_wrist():
+    sc = Scenario.load("tripod")
+    solver = Solver()
+    hand = solver.hand(sc)
+    q0 = sc.initial_configuration(hand)
+    np.testing.assert_allclose(q0[:3], sc.wrist_position)
+    np.testing.assert_allclose(hand.joint_coordinates(q0), hand.rest_posture(), atol=1e-12)

@@ -1,0 +1,47 @@
+"""coal's independent distances between the hand and the object."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from pingrasp.hand import Hand
+from pingrasp.objects import Sphere
+from pingrasp.verify import link_distances, verify_grasp
+
+
+@pytest.fixture(scope="module")
+def hand():
+    return Hand("hand")
+
+
+def test_distance_to_a_sphere_next_to_the_distal_phalanx(hand):
+    q = hand.configuration(np.zeros(hand.n_joints))
+    m = hand.model
+    d = m.createData()
+    pin.forwardKinematics(m, d, q)
+    pin.updateFramePlacements(m, d)
+    s = hand.surface("index")
+    M = d.oMf[s.frame_id] * pin.SE3(s.placement)
+    # a sphere 5 mm from the side of the index distal cylinder, at its middle
+    side = M.rotation[:, 1]  # palmar side of the digit
+    obj = Sphere(position=M.translation + side * (s.radius + 0.005 + 0.01), radius=0.01)
+    dist = link_distances(hand, q, obj)
+    assert dist["index_distal"] == pytest.approx(0.005, abs=1e-9)
+    rep = verify_grasp(hand, q, obj, ["index_distal"])
+    assert rep["max_contact_gap"] == pytest.approx(0.005, abs=1e-9)
+    assert rep["max_penetration"] == 0.0
+
+
+def test_penetration_is_reported(hand):
+    q = hand.configuration(np.zeros(hand.n_joints))
+    m = hand.model
+    d = m.createData()
+    pin.forwardKinematics(m, d, q)
+    pin.updateFramePlacements(m, d)
+    s = hand.surface("middle")
+    M = d.oMf[s.frame_id] * pin.SE3(s.placement)
+    obj = Sphere(position=M.translation + M.rotation[:, 1] * (s.radius + 0.01 - 0.002), radius=0.01)
+    rep = verify_grasp(hand, q, obj, ["middle_distal"])
+    assert rep["max_penetration"] == pytest.approx(0.002, abs=1e-6)
+    assert "middle_distal" in rep["penetrating_links"]
+    assert rep["max_contact_gap"] == 0.0
