@@ -100,6 +100,20 @@ class GraspObject:
         raise NotImplementedError
 
     @classmethod
+    def lower_support(cls, n, P) -> list:  # pragma: no cover - abstract
+        """Expressions whose minimum is min over the object of n^T x, for a unit vector n [m].
+
+        Used by the separating-plane non-interpenetration constraints: the object
+        lies in {x : n^T x >= b} iff every expression is >= b.
+        """
+        raise NotImplementedError
+
+    @classmethod
+    def contact_region(cls, x, P) -> list:
+        """Expressions that must be >= 0 where a contact point may close (none by default)."""
+        return []
+
+    @classmethod
     def core_radius(cls, P):
         """Radius of the object's inner core around its centre (axis) [m]."""
         return cls.unpack(P)[2][0]
@@ -152,6 +166,11 @@ class Sphere(GraspObject):
         p, _, _ = cls.unpack(P)
         return x - p
 
+    @classmethod
+    def lower_support(cls, n, P):
+        p, _, dims = cls.unpack(P)
+        return [ca.dot(n, p) - dims[0]]
+
     def coal_shape(self):
         return coal.Sphere(self.radius)
 
@@ -200,6 +219,30 @@ class Cylinder(GraspObject):
         _, _, _, radial, _, _ = cls._axial(x, P)
         return radial
 
+    @classmethod
+    def contact_region(cls, x, P):
+        """Contacts close on the lateral surface: the lateral surface is the nearest part.
+
+        Eq. (5)'s d runs from the axis, which is the surface normal only on the
+        lateral surface; on a cap face J2 = 0 would not mean a tangential contact.
+        So |a| <= h - max(r - rho, 0) (a axial, rho radial coordinate): outside the
+        cylinder within its length, or inside nearer the lateral surface than a cap.
+        """
+        _, _, a, radial, r, h = cls._axial(x, P)
+        inward = ca.fmax(r - ca.sqrt(ca.dot(radial, radial)), 0)
+        return [h - a - inward, h + a - inward]
+
+    @classmethod
+    def lower_support(cls, n, P):
+        p, R, dims = cls.unpack(P)
+        e = R[:, 2]
+        ne = ca.dot(n, e)
+        # the rim's contribution R |n - (n.e) e|; the 1e-12 keeps the root differentiable
+        # when n is along the axis (then the plane touches a cap; error <= 1e-6 R)
+        rim = dims[0] * ca.sqrt(ca.fmax(1 - ne**2, 0) + 1e-12)
+        h = dims[1] / 2
+        return [ca.dot(n, p) + h * ne - rim, ca.dot(n, p) - h * ne - rim]
+
     def coal_shape(self):
         return coal.Cylinder(self.radius, self.length)  # coal takes the full length
 
@@ -210,7 +253,133 @@ class Cylinder(GraspObject):
         return bool(abs(a) < self.length / 2 and np.linalg.norm(d - a * e) < self.radius)
 
 
-OBJECT_TYPES: dict[str, type[GraspObject]] = {"sphere": Sphere, "cylinder": Cylinder}
+@dataclass
+class Box(GraspObject):
+    """A box of side lengths ``size_x``, ``size_y``, ``size_z`` [m] along its own axes.
+
+    J2's "centre" direction (Eq. 5 generalised): d = x - (closest point of the
+    box's core), the core being the box shrunk by half its smallest half-side on
+    every axis.  On a face (away from the edges) d is the face normal, so a
+    tangential contact is a finger pad flat on the face; near an edge d turns
+    round it, as the normal of a rounded box does.
+    """
+
+    size_x: float = 0.06
+    size_y: float = 0.06
+    size_z: float = 0.06
+    kind: ClassVar[str] = "box"
+    dim_names: ClassVar[tuple[str, ...]] = ("size_x", "size_y", "size_z")
+
+    @classmethod
+    def _local(cls, x, P):
+        p, R, dims = cls.unpack(P)
+        return p, R, R.T @ (x - p), dims / 2
+
+    @classmethod
+    def residual(cls, x, P):
+        p, R, y, h = cls._local(x, P)
+        clamped = ca.fmin(ca.fmax(y, -h), h)
+        inside = ca.logic_and(ca.logic_and(ca.fabs(y[0]) < h[0], ca.fabs(y[1]) < h[1]), ca.fabs(y[2]) < h[2])
+        # inside: push the coordinate with the smallest clearance onto its face
+        clear = h - ca.fabs(y)
+        k0 = ca.logic_and(clear[0] <= clear[1], clear[0] <= clear[2])
+        k1 = ca.logic_and(ca.logic_not(k0), clear[1] <= clear[2])
+        k2 = ca.logic_and(ca.logic_not(k0), ca.logic_not(k1))
+        face = ca.vertcat(
+            ca.if_else(k0, ca.sign(y[0]) * h[0], y[0]),
+            ca.if_else(k1, ca.sign(y[1]) * h[1], y[1]),
+            ca.if_else(k2, ca.sign(y[2]) * h[2], y[2]),
+        )
+        local = ca.if_else(inside, face, clamped)
+        return p + R @ local - x
+
+    @classmethod
+    def centre_direction(cls, x, P):
+        p, R, y, h = cls._local(x, P)
+        core = h - ca.mmin(h) / 2
+        return R @ (y - ca.fmin(ca.fmax(y, -core), core))
+
+    @classmethod
+    def core_radius(cls, P):
+        return ca.mmin(cls.unpack(P)[2]) / 2
+
+    @classmethod
+    def lower_support(cls, n, P):
+        p, R, dims = cls.unpack(P)
+        out = []
+        for sx in (-1, 1):
+            for sy in (-1, 1):
+                for sz in (-1, 1):
+                    corner = ca.vertcat(sx * dims[0], sy * dims[1], sz * dims[2]) / 2
+                    out.append(ca.dot(n, p + R @ corner))
+        return out
+
+    @property
+    def characteristic_length(self) -> float:
+        return float(np.linalg.norm(self.dims) / 2)
+
+    def coal_shape(self):
+        return coal.Box(self.size_x, self.size_y, self.size_z)
+
+    def contains(self, x):
+        y = self.rotation.T @ (np.asarray(x) - self.position)
+        return bool(np.all(np.abs(y) < self.dims / 2))
+
+
+@dataclass
+class Capsule(GraspObject):
+    """A capsule: a segment of ``length`` [m] along rotation[:, 2], swept by a ball of ``radius``.
+
+    J2's centre direction: from the closest point of the segment (the core) to x.
+    """
+
+    radius: float = 0.02
+    length: float = 0.10
+    kind: ClassVar[str] = "capsule"
+    dim_names: ClassVar[tuple[str, ...]] = ("radius", "length")
+
+    @classmethod
+    def _core_point(cls, x, P):
+        p, R, dims = cls.unpack(P)
+        e = R[:, 2]
+        h = dims[1] / 2
+        a = ca.fmin(ca.fmax(ca.dot(x - p, e), -h), h)
+        return p + a * e, dims[0]
+
+    @classmethod
+    def residual(cls, x, P):
+        c, r = cls._core_point(x, P)
+        d = x - c
+        return (r / ca.sqrt(ca.dot(d, d)) - 1.0) * d
+
+    @classmethod
+    def centre_direction(cls, x, P):
+        c, _ = cls._core_point(x, P)
+        return x - c
+
+    @classmethod
+    def lower_support(cls, n, P):
+        p, R, dims = cls.unpack(P)
+        e = R[:, 2]
+        h = dims[1] / 2
+        return [ca.dot(n, p + h * e) - dims[0], ca.dot(n, p - h * e) - dims[0]]
+
+    def coal_shape(self):
+        return coal.Capsule(self.radius, self.length)
+
+    def contains(self, x):
+        d = np.asarray(x) - self.position
+        e = self.rotation[:, 2]
+        a = np.clip(d @ e, -self.length / 2, self.length / 2)
+        return bool(np.linalg.norm(d - a * e) < self.radius)
+
+
+OBJECT_TYPES: dict[str, type[GraspObject]] = {
+    "sphere": Sphere,
+    "cylinder": Cylinder,
+    "box": Box,
+    "capsule": Capsule,
+}
 
 
 def make_object(spec: dict) -> GraspObject:

@@ -32,6 +32,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from .collision import MODES, SeparationConstraints
 from .contacts import facing_angle, surface_bounds, surface_point
 from .exceptions import ScenarioError
 from .hand import Hand
@@ -43,6 +44,7 @@ from .result import GraspResult
 # what "converged" means in the tables and tests (paper Tables 1-2 reach ~1e-12)
 J1_TOL = 1e-12  # m^2
 J2_TOL = 1e-10
+CONSTRAINT_TOL = 1e-8  # largest violation of any constraint (chain [rad, m], coordination, planes)
 # contact points stay outside this fraction of the object's core radius (see _build)
 CORE_FRACTION = 0.5
 
@@ -100,6 +102,7 @@ class GraspProblem:
         objective: str = "j1+j2",
         bounds: ReachBounds | None = None,
         options: SolverOptions | None = None,
+        non_penetration: str = "off",
     ):
         t0 = time.perf_counter()
         self.hand = hand
@@ -130,9 +133,32 @@ class GraspProblem:
             self.S = np.asarray(synergies.select(int(n_z)), dtype=float)
             self.n_a = int(n_z)
         self.n_z = None if self.S is None else self.n_a
+        if non_penetration not in MODES:
+            raise ScenarioError(
+                f"non_penetration must be one of {list(MODES)}, got {non_penetration!r}"
+            )
+        self.non_penetration = non_penetration
+        # With J1 + J2 the contact digits need no planes of their own: at J1 = J2 = 0 a
+        # digit and the object touch with opposite normals, and two convex bodies that
+        # do are separated by their common tangent plane.  Their planes would be active
+        # at the solution with zero multipliers (no strict complementarity), which
+        # stalls the interior-point method; with J1 alone they are needed.
+        exclude = tuple(self.contact_links) if self.objective == "j1+j2" else ()
+        self.separation = (
+            None
+            if non_penetration == "off"
+            else SeparationConstraints(hand, object_type, exclude=exclude)
+        )
         self.kin = SymbolicKinematics(hand.model)
         self._qidx = self._joint_q_indices()
         self._build()
+        # with non-interpenetration, the first stage is the same NLP without it (see solve)
+        self._free = None
+        if self.separation is not None:
+            self._free = GraspProblem(
+                hand, object_type, contacts, synergies=synergies, n_z=n_z, nodes=nodes,
+                objective=objective, bounds=bounds, options=options,
+            )  # fmt: skip
         self.build_time = time.perf_counter() - t0
 
     # -- structure --------------------------------------------------------------------------
@@ -173,6 +199,7 @@ class GraspProblem:
         self._q_lo, self._q_hi = q_lo, q_hi
         S = None if self.S is None else ca.DM(self.S)
         q_prev = q0
+        q_nodes = []
         self._layout = []  # (offset of w_n, offset of a_n, offset of q_n)
         off = 0
         for _ in range(N):
@@ -191,6 +218,7 @@ class GraspProblem:
             ubg.append(np.zeros(nq))
             if S is None:
                 self._coordination(q, gs, lbg, ubg)
+            q_nodes.append(q)
             q_prev = q
         xi = ca.SX.sym("xi", 2 * len(self.surfaces))
         self._xi_offset = off
@@ -213,9 +241,22 @@ class GraspProblem:
         core = CORE_FRACTION * self.object_type.core_radius(P_obj)
         for x in points:
             d = self.object_type.centre_direction(x, P_obj)
-            gs.append(ca.dot(d, d) - core**2)
-            lbg.append(np.zeros(1))
-            ubg.append(np.full(1, np.inf))
+            for expr in [ca.dot(d, d) - core**2, *self.object_type.contact_region(x, P_obj)]:
+                gs.append(expr)
+                lbg.append(np.zeros(1))
+                ubg.append(np.full(1, np.inf))
+        # non-interpenetration: separating planes at the final node or at every node
+        self._sep_offset = off + xi.numel()
+        self._sep_nodes = []
+        if self.separation is not None:
+            nodes = q_nodes if self.non_penetration == "all" else q_nodes[-1:]
+            for k, qn in enumerate(nodes):
+                oMn = oMi if qn is q_prev else self.kin.placements(qn)
+                v = self.separation.build(oMn, P_obj, gs, lbg, ubg)
+                xs.append(v)
+                lbx.append(np.r_[np.full(v.numel(), -np.inf)])
+                ubx.append(np.r_[np.full(v.numel(), np.inf)])
+                self._sep_nodes.append(N - len(nodes) + k + 1)
         J1 = contact_closure(self.object_type, points, P_obj)
         J2 = tangential_contact(self.object_type, points, normals, P_obj)
         J = J1 if self.objective == "j1" else J1 + J2
@@ -259,6 +300,11 @@ class GraspProblem:
             oMf = d.oMf[s.frame_id]
             to_obj = oMf.rotation.T @ (obj.position - oMf.translation)
             x0[self._xi_offset + 2 * k] = facing_angle(s, to_obj)
+        if self.separation is not None:
+            guess = self.separation.initial_guess(q0, obj)
+            for k in range(len(self._sep_nodes)):
+                o = self._sep_offset + k * len(guess)
+                x0[o : o + len(guess)] = guess
         return x0
 
     def check_q0(self, q0: np.ndarray) -> np.ndarray:
@@ -294,11 +340,25 @@ class GraspProblem:
             )
         q0 = self.check_q0(q0)
         p = np.concatenate([obj.params(), q0])
+        stages = []
         if x0 is None:
             x0 = self.initial_guess(obj, q0)
+            if self._free is not None:
+                # Two stages, the same rule for every solve: the grasp without
+                # non-interpenetration (which converges reliably from a cold start),
+                # then with it, from that grasp and planes placed at its posture.  A
+                # cold start with the planes wanders (the planes of a reaching hand
+                # are far from those of the grasp) and fails on half the paper's rows.
+                first = self._free.solve(obj, q0)
+                x0[: len(first.x)] = first.x
+                for k, node in enumerate(self._sep_nodes):
+                    guess = self.separation.initial_guess(first.trajectory[node], obj)
+                    o = self._sep_offset + k * len(guess)
+                    x0[o : o + len(guess)] = guess
+                stages.append(first.summary())
         t0 = time.perf_counter()
         sol = self.solver(x0=x0, p=p, lbx=self._lbx, ubx=self._ubx, lbg=self._lbg, ubg=self._ubg)
-        wall = time.perf_counter() - t0
+        wall = time.perf_counter() - t0 + sum(st["solve_time_s"] for st in stages)
         stats = self.solver.stats()
         x = np.array(sol["x"]).ravel()
         J1, J2, pts, nrm = (np.array(v) for v in self._evaluate(x, p))
@@ -308,9 +368,14 @@ class GraspProblem:
         wrist = np.vstack([x[ow : ow + 6] for ow, _, _ in self._layout])
         g = np.array(sol["g"]).ravel()
         viol = np.maximum(self._lbg - g, 0) + np.maximum(g - self._ubg, 0)
-        xi = x[self._xi_offset :].reshape(-1, 2)
+        xi = x[self._xi_offset : self._xi_offset + 2 * len(self.surfaces)].reshape(-1, 2)
         J = J1 if self.objective == "j1" else J1 + J2
-        converged = J1 <= J1_TOL and (self.objective == "j1" or abs(J2) <= J2_TOL)
+        violation = float(viol.max()) if len(viol) else 0.0
+        converged = (
+            J1 <= J1_TOL
+            and (self.objective == "j1" or abs(J2) <= J2_TOL)
+            and violation <= CONSTRAINT_TOL
+        )
         status = stats.get("return_status", "unknown")
         return GraspResult(
             hand=self.hand.name,
@@ -325,13 +390,13 @@ class GraspProblem:
             status=status,
             solver_success=bool(stats.get("success", False)),
             converged=bool(converged),
-            iterations=int(stats.get("iter_count", -1)),
+            iterations=int(stats.get("iter_count", -1)) + sum(st["iterations"] for st in stages),
             solve_time=wall,
             build_time=self.build_time,
             J=J,
             J1=J1,
             J2=J2,
-            constraint_violation=float(viol.max()) if len(viol) else 0.0,
+            constraint_violation=violation,
             q_final=traj[-1],
             trajectory=traj,
             wrist_increments=wrist,
@@ -341,5 +406,10 @@ class GraspProblem:
             contact_points=pts.T,
             contact_normals=nrm.T,
             x=x,
-            info={"bounds": asdict(self.bounds), "solver": self.options.ipopt()},
+            info={
+                "bounds": asdict(self.bounds),
+                "solver": self.options.ipopt(),
+                "non_penetration": self.non_penetration,
+                "stages": stages,
+            },
         )

@@ -32,7 +32,8 @@ class GraspResult:
     """One solve. SI units: J1 [m^2], J2 [-], times [s], points [m], angles [rad].
 
     ``status`` is IPOPT's return status; ``converged`` is pingrasp's own verdict
-    (J1 <= 1e-12 m^2 and, for J1 + J2, |J2| <= 1e-10), independent of IPOPT's.
+    (J1 <= 1e-12 m^2, for J1 + J2 also |J2| <= 1e-10, and every constraint held to
+    1e-8), independent of IPOPT's.
     ``verification`` holds coal's independent distances (see :mod:`pingrasp.verify`).
     """
 

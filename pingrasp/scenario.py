@@ -10,6 +10,7 @@ A scenario file, e.g. ``scenarios/tripod.toml``::
     model = "synergy"             # or "full"
     n_z = 15
     nodes = 10
+    non_penetration = "final"     # "off" (the paper's problem), "final" node, or "all" nodes
     # synergy_file = "path/to/santello_synergies.csv"   (else $PINGRASP_SYNERGIES)
 
     [object]
@@ -38,6 +39,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .collision import MODES
 from .exceptions import PingraspError, ScenarioError
 from .hand import Hand, resolve_hand_path
 from .objectives import check_objective
@@ -54,7 +56,7 @@ else:  # pragma: no cover
 BUILTIN_DIR = Path(__file__).resolve().parent / "scenarios"
 SECTIONS = {"scenario", "object", "initial", "bounds", "solver"}
 SCENARIO_KEYS = {"name", "description", "hand", "spec", "contacts", "objective", "model", "n_z",
-                 "nodes", "synergy_file"}  # fmt: skip
+                 "nodes", "synergy_file", "non_penetration"}  # fmt: skip
 
 
 def resolve_scenario_path(name_or_path: str | Path) -> Path:
@@ -82,6 +84,7 @@ class Scenario:
     wrist_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
     wrist_rpy: np.ndarray = field(default_factory=lambda: np.zeros(3))
     posture: str = "mean"
+    non_penetration: str = "final"
     bounds: ReachBounds = field(default_factory=ReachBounds)
     solver: SolverOptions = field(default_factory=SolverOptions)
     description: str = ""
@@ -136,6 +139,7 @@ class Scenario:
             wrist_position=np.asarray(init.pop("wrist_position", [0, 0, 0]), dtype=float),
             wrist_rpy=np.asarray(init.pop("wrist_rpy", [0, 0, 0]), dtype=float),
             posture=str(init.pop("posture", "mean")),
+            non_penetration=str(s.get("non_penetration", "final")),
             bounds=_dataclass_from(ReachBounds, data.get("bounds", {}), "[bounds]"),
             solver=_dataclass_from(SolverOptions, data.get("solver", {}), "[solver]"),
         )
@@ -172,6 +176,10 @@ class Scenario:
             raise ScenarioError(f"nodes must be a whole number >= 1, got {self.nodes!r}")
         if self.nodes < 1:
             raise ScenarioError(f"nodes must be >= 1, got {self.nodes}")
+        if self.non_penetration not in MODES:
+            raise ScenarioError(
+                f"non_penetration must be one of {list(MODES)}, got {self.non_penetration!r}"
+            )
         if self.posture not in ("mean", "rest"):
             raise ScenarioError(f"[initial] posture must be 'mean' or 'rest', got {self.posture!r}")
         for name in ("wrist_position", "wrist_rpy"):
@@ -219,6 +227,7 @@ class Scenario:
             "wrist_position": np.asarray(self.wrist_position).tolist(),
             "wrist_rpy": np.asarray(self.wrist_rpy).tolist(),
             "posture": self.posture,
+            "non_penetration": self.non_penetration,
         }
 
 
@@ -253,11 +262,13 @@ class Solver:
         syn = self.synergies(sc, hand)
         obj = sc.make_object()
         key = (str(sc.hand), str(sc.spec), str(sc.synergy_file), type(obj), tuple(sc.contacts),
-               sc.n_z, sc.nodes, sc.objective, repr(sc.bounds), repr(sc.solver))  # fmt: skip
+               sc.n_z, sc.nodes, sc.objective, sc.non_penetration, repr(sc.bounds),
+               repr(sc.solver))  # fmt: skip
         if key not in self._problems:
             self._problems[key] = GraspProblem(
                 hand, type(obj), sc.contacts, synergies=syn, n_z=sc.n_z, nodes=sc.nodes,
                 objective=sc.objective, bounds=sc.bounds, options=sc.solver,
+                non_penetration=sc.non_penetration,
             )  # fmt: skip
         return self._problems[key]
 

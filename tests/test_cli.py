@@ -1,0 +1,386 @@
+"""The `pingrasp` command line: every subcommand, its exit codes and its one-line errors."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pingrasp import cli
+from pingrasp.cli import main
+
+REPO = Path(__file__).resolve().parents[1]
+SUBCOMMANDS = ["solve", "sweep", "show", "check-hand", "analyse"]
+
+
+def one_line_error(capsys, *fragments: str) -> str:
+    """stderr is exactly one line ``pingrasp: error: ...`` holding ``fragments``, no traceback."""
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("pingrasp: error: "), err
+    assert "Traceback" not in err
+    for f in fragments:
+        assert f in lines[0], err
+    return lines[0]
+
+
+def has_module(name: str) -> bool:
+    return importlib.util.find_spec(name) is not None
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory) -> Path:
+    """A saved result (tripod, full-joint model: no synergy matrix needed); returns its stem."""
+    from pingrasp import Scenario, Solver
+
+    result = Solver().solve(Scenario.load("tripod").replace(model="full"))
+    stem = tmp_path_factory.mktemp("result") / "tripod_full_all_j1+j2"
+    result.save(stem)
+    return stem
+
+
+# -- help and version --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("sub", [[]] + [[s] for s in SUBCOMMANDS])
+def test_help_exits_0(capsys, sub):
+    assert main([*sub, "--help"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"usage: pingrasp {sub[0] if sub else ''}".rstrip())
+
+
+def test_help_says_units_and_exit_codes(capsys):
+    main(["solve", "--help"])
+    out = capsys.readouterr().out
+    for text in ("m^2", "--synergies", "--full", "Exit codes", "j1+j2", "[s]"):
+        assert text in out
+
+
+def test_version(capsys):
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == "pingrasp 0.1.0"
+
+
+def test_no_subcommand_is_a_one_line_error(capsys):
+    assert main([]) == 2
+    one_line_error(capsys, "SUBCOMMAND")
+
+
+def test_python_m_pingrasp_help(tmp_path):
+    env = dict(
+        os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])
+    )
+    proc = subprocess.run(
+        [sys.executable, "-m", "pingrasp", "--help"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("usage: pingrasp")
+    for sub in SUBCOMMANDS:
+        assert sub in proc.stdout
+
+
+# -- solve ---------------------------------------------------------------------------------------
+
+
+def test_solve_synergies(capsys, tmp_path, with_santello):
+    assert main(["solve", "tripod", "--synergies", "5", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "tripod: synergy model, n_z = 5, objective j1+j2" in out
+    assert "converged        yes" in out
+    for label in ("status", "J1", "J2", "iterations", "solve time", "build time"):
+        assert f"  {label}" in out
+    assert "m^2" in out and "contact gap" in out and "max penetration" in out
+    assert (tmp_path / "tripod_synergy_5_j1+j2.json").is_file()
+    assert (tmp_path / "tripod_synergy_5_j1+j2.npz").is_file()
+
+
+def test_solve_full_with_options(capsys, tmp_path, monkeypatch):
+    monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
+    argv = ["solve", "prismatic", "--full", "--objective", "j1", "--nodes", "5"]
+    assert main([*argv, "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "prismatic: full-joint model, objective j1, N = 5 nodes" in out
+    assert (tmp_path / "prismatic_full_all_j1.json").is_file()
+
+
+def test_solve_not_converged_exits_1(capsys, tmp_path):
+    text = (REPO / "scenarios" / "tripod.toml").read_text()
+    text = text.replace('model = "synergy"', 'model = "full"') + "\n[solver]\nmax_iter = 2\n"
+    (tmp_path / "short.toml").write_text(text)
+    assert main(["solve", str(tmp_path / "short.toml"), "--out", str(tmp_path)]) == 1
+    cap = capsys.readouterr()
+    assert "converged        NO" in cap.out
+    assert "did not converge" in cap.err
+    assert (tmp_path / "tripod_full_all_j1+j2.json").is_file()  # the result is still saved
+
+
+def test_solve_missing_scenario(capsys, tmp_path):
+    assert main(["solve", str(tmp_path / "nope.toml")]) == 2
+    one_line_error(capsys, "nope.toml", "not found")
+
+
+@pytest.mark.parametrize("n_z", ["0", "-3", "two"])
+def test_solve_bad_n_z_rejected_before_solving(capsys, n_z):
+    assert main(["solve", "tripod", "--synergies", n_z]) == 2
+    one_line_error(capsys, "--synergies", "whole number >= 1")
+
+
+def test_solve_n_z_beyond_the_matrix(capsys, tmp_path, with_santello):
+    assert main(["solve", "tripod", "--synergies", "16", "--out", str(tmp_path)]) == 2
+    one_line_error(capsys, "n_z", "16", "15")
+
+
+def test_solve_bad_objective(capsys):
+    assert main(["solve", "tripod", "--objective", "j3"]) == 2
+    one_line_error(capsys, "--objective", "j3")
+
+
+def test_solve_synergies_and_full_exclusive(capsys):
+    assert main(["solve", "tripod", "--synergies", "5", "--full"]) == 2
+    one_line_error(capsys, "--full")
+
+
+def test_solve_missing_synergy_file(capsys, tmp_path):
+    assert main(["solve", "tripod", "--synergy-file", str(tmp_path / "s.csv")]) == 2
+    one_line_error(capsys, "--synergy-file", "s.csv", "not found")
+
+
+def test_solve_missing_hand(capsys, tmp_path):
+    assert main(["solve", "tripod", "--full", "--hand", str(tmp_path / "h.urdf")]) == 2
+    one_line_error(capsys, "h.urdf", "URDF file not found")
+
+
+def test_solve_without_a_synergy_matrix(capsys, monkeypatch, tmp_path):
+    monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
+    assert main(["solve", "tripod", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pingrasp: error: no synergy matrix given")
+    assert "SGsantelloSynergies" in err and "PINGRASP_SYNERGIES" in err
+    assert "pingrasp: hint:" in err and "--full" in err
+    assert "Traceback" not in err
+    assert not list(tmp_path.iterdir())  # nothing solved, nothing written
+
+
+def test_solve_missing_export_module_fails_before_solving(capsys, monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "pingrasp.figures", None)  # import fails
+    argv = ["solve", "tripod", "--full", "--out", str(tmp_path), "--png", str(tmp_path / "f.png")]
+    assert main(argv) == 2
+    one_line_error(capsys, "--png", "pingrasp.figures")
+    assert not list(tmp_path.iterdir())
+
+
+def test_unexpected_exceptions_keep_their_traceback(monkeypatch, saved):
+    def boom(args):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(cli, "cmd_show", boom)
+    with pytest.raises(RuntimeError, match="a bug"):
+        main(["show", str(saved)])
+
+
+# -- show ----------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("suffix", ["", ".json", ".npz"])
+def test_show_summary(capsys, saved, suffix):
+    assert main(["show", str(saved) + suffix]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("tripod: full-joint model, objective j1+j2")
+    assert "converged        yes" in out
+
+
+def test_show_html(capsys, saved, tmp_path):
+    html = tmp_path / "scene.html"
+    if not has_module("pingrasp.viz"):
+        assert main(["show", str(saved), "--html", str(html)]) == 2
+        one_line_error(capsys, "pingrasp.viz")
+        return
+    assert main(["show", str(saved), "--html", str(html)]) == 0
+    assert html.is_file() and html.stat().st_size > 1000
+    assert f"wrote {html}" in capsys.readouterr().out
+
+
+def test_show_png(capsys, saved, tmp_path):
+    png = tmp_path / "grasp.png"
+    if not has_module("pingrasp.figures"):
+        assert main(["show", str(saved), "--png", str(png)]) == 2
+        one_line_error(capsys, "pingrasp.figures")
+        return
+    assert main(["show", str(saved), "--png", str(png)]) == 0
+    assert png.is_file()
+
+
+def test_show_missing_result(capsys, tmp_path):
+    assert main(["show", str(tmp_path / "none")]) == 2
+    one_line_error(capsys, "none.json", "not found")
+
+
+@pytest.mark.parametrize(
+    "json_text, npz_bytes",
+    [
+        ("{not json", None),  # malformed JSON
+        ("[1, 2, 3]", None),  # JSON, but not a result
+        ('{"hand": "x"}', None),  # a result with fields missing
+        (None, b"not a zip archive"),  # malformed NPZ
+    ],
+)
+@pytest.mark.parametrize("command", ["show", "analyse"])
+def test_malformed_result(capsys, saved, tmp_path, command, json_text, npz_bytes):
+    stem = tmp_path / "bad"
+    json_path, npz_path = Path(str(saved) + ".json"), Path(str(saved) + ".npz")
+    (tmp_path / "bad.json").write_text(json_text or json_path.read_text())
+    (tmp_path / "bad.npz").write_bytes(npz_bytes or npz_path.read_bytes())
+    assert main([command, str(stem)]) == 2
+    one_line_error(capsys, "bad")
+
+
+# -- analyse -------------------------------------------------------------------------------------
+
+
+def test_analyse(capsys, saved):
+    assert main(["analyse", str(saved), "--mu", "0.8", "--edges", "6"]) == 0
+    out = capsys.readouterr().out
+    assert "3 contacts (thumb, index, middle) on a sphere (radius 0.03 m)" in out
+    assert "mu = 0.8, 6 cone edges" in out
+    for label in ("force closure", "epsilon L1", "epsilon Linf", "GWS volume L1", "N^6"):
+        assert label in out
+
+
+def test_analyse_uses_the_result_normals_as_inward_normals(saved):
+    """The stored finger normals point into the object: quality.py's convention as they are."""
+    import numpy as np
+
+    from pingrasp.objects import make_object
+    from pingrasp.result import GraspResult
+
+    r = GraspResult.load(saved)
+    centre = np.asarray(r.object["position"])
+    inward = centre - r.contact_points
+    inward /= np.linalg.norm(inward, axis=1, keepdims=True)
+    n = r.contact_normals / np.linalg.norm(r.contact_normals, axis=1, keepdims=True)
+    assert np.all(np.sum(inward * n, axis=1) > 0.99)  # a J1 + J2 grasp: J2 = 0
+    surface = cli.object_normals(make_object(r.object), r.contact_points)
+    np.testing.assert_allclose(surface, inward, atol=1e-9)
+
+
+def test_analyse_object_normals(capsys, saved):
+    assert main(["analyse", str(saved), "--normals", "object"]) == 0
+    out = capsys.readouterr().out
+    assert "normals          the object's normals; finger vs object normals differ by up to" in out
+
+
+def test_analyse_no_linf(capsys, saved):
+    assert main(["analyse", str(saved), "--no-linf"]) == 0
+    assert "epsilon Linf     not computed (--no-linf)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [["--mu", "-1"], ["--edges", "2"], ["--mu", "x"]])
+def test_analyse_bad_options(capsys, saved, argv):
+    assert main(["analyse", str(saved), *argv]) == 2
+    one_line_error(capsys, argv[0])
+
+
+# -- check-hand ----------------------------------------------------------------------------------
+
+
+def test_check_hand_builtin(capsys, with_santello):
+    assert main(["check-hand", "hand"]) == 0
+    out = capsys.readouterr().out
+    assert "nq = 27" in out and "nv = 26" in out
+    assert "index_pip" in out and "(deg)" in out
+    assert "thumb    link thumb_distal     cylinder  radius 0.0090 m" in out
+    assert "20 of 20 matrix rows read by the hand" in out
+    assert "index_dip = 0.6667 * index_pip" in out
+    assert out.rstrip().endswith("no problems found")
+
+
+def test_check_hand_from_spec_without_matrix(capsys, monkeypatch):
+    monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
+    assert main(["check-hand", str(REPO / "urdf" / "paradigmatic.toml")]) == 0
+    out = capsys.readouterr().out
+    assert "SynGrasp paradigmatic hand" in out
+    assert "mapping not checked" in out
+
+
+def test_check_hand_missing_urdf(capsys, tmp_path):
+    assert main(["check-hand", str(tmp_path / "hand.urdf")]) == 2
+    one_line_error(capsys, "hand.urdf", "not found")
+
+
+def test_check_hand_malformed_urdf(capsys, tmp_path):
+    (tmp_path / "h.urdf").write_text("<robot><link")
+    assert main(["check-hand", str(tmp_path / "h.urdf")]) == 2
+    one_line_error(capsys, "h.urdf", "malformed XML")
+
+
+def test_check_hand_lists_problems(capsys, tmp_path, with_santello):
+    urdf = (REPO / "urdf" / "hand.urdf").read_text()
+    i = urdf.index('name="index_dip"')
+    j = urdf.index("<limit", i)
+    urdf = (
+        urdf[:j]
+        + '<limit lower="-0.09" upper="0.5" effort="1" velocity="1"'
+        + urdf[urdf.index("/>", j) :]
+    )
+    (tmp_path / "bad.urdf").write_text(urdf)
+    spec = (REPO / "urdf" / "hand.toml").read_text()
+    spec = spec.replace('urdf = "hand.urdf"', 'urdf = "bad.urdf"')
+    spec = spec.replace(
+        'little = "little_distal"', 'little = "little_distal"\nknuckle = "index_mcp_link"'
+    )
+    spec = spec.replace(
+        'index_pip = { synergy = "index_pip_flexion", sign = 1.0, offset = 0.0 }\n', ""
+    )
+    spec = spec.replace('"ring_pip_flexion"', '"ring_pip_flex"')
+    (tmp_path / "bad.toml").write_text(spec)
+    assert main(["check-hand", str(tmp_path / "bad.urdf")]) == 1
+    out = capsys.readouterr().out
+    problems = out[out.index("problems (") :]
+    assert "contact role 'knuckle'" in problems and "no collision geometry" in problems
+    assert "not in the spec's [synergy_map]" in problems and "index_pip" in problems
+    assert "mean posture of index_dip" in problems and "outside its limits" in problems
+    assert "'ring_pip_flex', which the matrix does not have" in problems
+    assert "index_dip          <- index_dip_flexion" in out and "OUTSIDE" in out
+
+
+# -- sweep ---------------------------------------------------------------------------------------
+
+
+def test_sweep_tiny(capsys, tmp_path, with_santello):
+    pytest.importorskip("pingrasp.sweep")
+    argv = ["sweep", "--grasps", "tripod", "--n-z", "3", "--objectives", "j1", "--no-full"]
+    assert main([*argv, "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "1 rows" in out and "1 converged" in out
+    assert f"table tripod: {tmp_path / 'tripod.md'}" in out
+    assert (tmp_path / "tripod.md").is_file() and (tmp_path / "tripod.csv").is_file()
+    assert (tmp_path / "objectives.png").is_file()
+
+
+def test_sweep_without_a_matrix(capsys, monkeypatch, tmp_path):
+    monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
+    assert main(["sweep", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pingrasp: error: no synergy matrix given")
+    assert "--n-z" in err and "Traceback" not in err
+
+
+def test_sweep_bad_grasp(capsys, tmp_path):
+    assert main(["sweep", "--grasps", "pinch", "--out", str(tmp_path)]) == 2
+    one_line_error(capsys, "--grasps", "pinch")
+
+
+@pytest.mark.parametrize("argv", [["--n-z", "0"], ["--jobs", "0"], ["--objectives", "j2"]])
+def test_sweep_bad_options(capsys, argv):
+    assert main(["sweep", *argv]) == 2
+    one_line_error(capsys, argv[0])

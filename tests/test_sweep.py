@@ -1,0 +1,248 @@
+"""The sweep (pingrasp.sweep): atomic rows, resuming, invalidation, failures, jobs, tables, plot.
+
+Tiny sweeps of the tripod grasp: the full joint model (needs no synergy matrix) and
+n_z in {15, 1} (needs the shared Santello CSV; skipped when it is not there).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from pingrasp import sweep
+from pingrasp.problem import SolverOptions
+from pingrasp.scenario import Solver
+
+CSV = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "santello_synergies.csv"
+needs_csv = pytest.mark.skipif(not CSV.is_file(), reason=f"{CSV} (Santello matrix) not here")
+GRASP = "tripod"
+FULL_ONLY = dict(n_z_values=(), include_full=True, progress=False)
+
+
+@pytest.fixture
+def count_solves(monkeypatch):
+    """Count the solves that really run (jobs=1 runs them in this process)."""
+    calls = []
+    original = Solver.solve
+
+    def counting(self, sc, *args, **kwargs):
+        calls.append((sc.model, sc.n_z, sc.objective))
+        return original(self, sc, *args, **kwargs)
+
+    monkeypatch.setattr(Solver, "solve", counting)
+    return calls
+
+
+@pytest.fixture(scope="module")
+def small_sweep(tmp_path_factory):
+    """n_z in {15, 1} x both objectives + the full model: 6 rows, solved once for the module."""
+    if not CSV.is_file():
+        pytest.skip(f"{CSV} (Santello matrix) not here")
+    out = tmp_path_factory.mktemp("sweep")
+    rows = sweep.run_sweep((GRASP,), out, n_z_values=(15, 1), synergy_file=CSV, progress=False)
+    return out, rows
+
+
+def _stems(out: Path) -> list[str]:
+    return sorted(p.stem for p in (out / "rows").glob("*.json"))
+
+
+def test_full_rows_written_atomically_and_resumed(tmp_path, monkeypatch, count_solves):
+    replaced = []
+    real_replace = os.replace
+
+    def recording_replace(src, dst):
+        replaced.append((Path(src), Path(dst)))
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", recording_replace)
+    rows = sweep.run_sweep((GRASP,), tmp_path, save_results=False, **FULL_ONLY)
+    assert len(count_solves) == 2
+    assert [r["key"] for r in rows] == ["tripod__full__nzfull__j1+j2", "tripod__full__nzfull__j1"]
+    assert _stems(tmp_path) == sorted(r["key"] for r in rows)
+    for r in rows:
+        dst = tmp_path / "rows" / f"{r['key']}.json"
+        srcs = [s for s, d in replaced if d == dst]
+        assert srcs and all(s.parent == dst.parent and s != dst for s in srcs)
+        on_disk = json.loads(dst.read_text())
+        assert on_disk["settings_hash"] == r["settings_hash"]
+        assert on_disk["scenario"]["name"] == GRASP and on_disk["scenario"]["model"] == "full"
+        assert "max_contact_gap" in on_disk["verification"]
+        assert on_disk["code_sha256"] == sweep.code_digest()
+        assert on_disk["status"] != "error" and on_disk["iterations"] > 0
+    assert not list((tmp_path / "rows").glob("*.tmp")), "no temporary file left behind"
+    again = sweep.run_sweep((GRASP,), tmp_path, save_results=False, **FULL_ONLY)
+    assert len(count_solves) == 2, "the second run solves nothing"
+    assert all(r["resumed"] for r in again)
+    assert [r["J1_m2"] for r in again] == [r["J1_m2"] for r in rows]
+
+
+def test_interrupted_sweep_resumes_where_it_stopped(tmp_path, monkeypatch):
+    original = Solver.solve
+    calls = []
+
+    def interrupted(self, sc, *args, **kwargs):
+        calls.append(sc.objective)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return original(self, sc, *args, **kwargs)
+
+    monkeypatch.setattr(Solver, "solve", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        sweep.run_sweep((GRASP,), tmp_path, save_results=False, **FULL_ONLY)
+    assert _stems(tmp_path) == ["tripod__full__nzfull__j1+j2"]
+    rows = sweep.run_sweep((GRASP,), tmp_path, save_results=False, **FULL_ONLY)
+    assert calls == ["j1+j2", "j1", "j1"], "only the missing row is solved"
+    assert [bool(r.get("resumed")) for r in rows] == [True, False]
+
+
+def test_changed_setting_invalidates_row(tmp_path, count_solves):
+    kw = dict(save_results=False, objectives=("j1",), **FULL_ONLY)
+    first = sweep.run_sweep((GRASP,), tmp_path, **kw)
+    assert len(count_solves) == 1
+    sweep.run_sweep((GRASP,), tmp_path, **kw)
+    assert len(count_solves) == 1
+    changed = sweep.run_sweep(
+        (GRASP,), tmp_path, overrides={"solver": SolverOptions(max_iter=999)}, **kw
+    )
+    assert len(count_solves) == 2, "another solver setting is another row"
+    assert changed[0]["settings_hash"] != first[0]["settings_hash"]
+    assert changed[0]["settings"]["solver"]["max_iter"] == 999
+    sweep.run_sweep((GRASP,), tmp_path, overrides={"nodes": 9}, **kw)
+    assert len(count_solves) == 3
+    # a row file whose hash does not match (or that does not parse) is solved again
+    path = tmp_path / "rows" / f"{first[0]['key']}.json"
+    data = json.loads(path.read_text())
+    data["settings_hash"] = "stale"
+    path.write_text(json.dumps(data))
+    sweep.run_sweep((GRASP,), tmp_path, overrides={"nodes": 9}, **kw)
+    assert len(count_solves) == 4
+    path.write_text("{ half a file")
+    sweep.run_sweep((GRASP,), tmp_path, overrides={"nodes": 9}, **kw)
+    assert len(count_solves) == 5
+
+
+def test_a_row_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch):
+    original = Solver.solve
+
+    def flaky(self, sc, *args, **kwargs):
+        if sc.objective == "j1+j2":
+            raise RuntimeError("boom in this row")
+        return original(self, sc, *args, **kwargs)
+
+    monkeypatch.setattr(Solver, "solve", flaky)
+    rows = sweep.run_sweep((GRASP,), tmp_path, save_results=False, **FULL_ONLY)
+    bad, good = rows
+    assert bad["status"] == "error" and bad["converged"] is False
+    assert "RuntimeError: boom in this row" in bad["error"] and "Traceback" in bad["traceback"]
+    assert json.loads((tmp_path / "rows" / f"{bad['key']}.json").read_text())["status"] == "error"
+    assert good["status"] != "error" and good["iterations"] > 0
+    # the table says so plainly, never blank
+    sweep.make_tables(rows, tmp_path)
+    md = (tmp_path / f"{GRASP}.md").read_text()
+    line = next(ln for ln in md.splitlines() if ln.startswith("| full |"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[1:4] == ["error", "error", "error"]
+    assert "error: RuntimeError: boom in this row" in cells
+    assert all(cells)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["counts"][GRASP]["j1+j2"]["full"] == {"converged": 0, "rows": 1, "errors": 1}
+    # a row that raised is retried on the next run
+    monkeypatch.setattr(Solver, "solve", original)
+    again = sweep.run_sweep((GRASP,), tmp_path, save_results=False, **FULL_ONLY)
+    assert again[0]["status"] != "error" and not again[0].get("resumed")
+    assert again[1]["resumed"]
+
+
+@needs_csv
+def test_small_sweep_rows_and_results(small_sweep):
+    out, rows = small_sweep
+    assert [(r["model"], r["n_z"], r["objective"]) for r in rows] == [
+        ("synergy", 15, "j1+j2"), ("synergy", 1, "j1+j2"), ("synergy", 15, "j1"),
+        ("synergy", 1, "j1"), ("full", None, "j1+j2"), ("full", None, "j1"),
+    ]  # fmt: skip
+    assert _stems(out) == sorted(r["key"] for r in rows)
+    for r in rows:
+        assert r["status"] != "error", r.get("error")
+        assert (out / "results" / f"{r['key']}.npz").is_file()
+        if r["model"] == "synergy":
+            assert r["settings"]["synergy_sha256"]
+    again = sweep.run_sweep((GRASP,), out, n_z_values=(15, 1), synergy_file=CSV, progress=False)
+    assert all(r["resumed"] for r in again)
+
+
+@needs_csv
+def test_tables_have_the_papers_columns(small_sweep, tmp_path):
+    _, rows = small_sweep
+    summary = sweep.make_tables(rows, tmp_path)
+    with open(tmp_path / f"{GRASP}.csv", newline="") as fh:
+        table = list(csv.reader(fh))
+    assert table[0][:5] == ["n_z", "J1+J2", "J1 [m^2]", "J2 [-]", "only J1 [m^2]"]
+    for obj in ("J1+J2", "only J1"):
+        for col in ("status", "converged", "iterations", "solve time [s]",
+                    "coal contact gap [m]", "max penetration [m]"):  # fmt: skip
+            assert f"{obj}: {col}" in table[0]
+    assert [line[0] for line in table[1:]] == ["15", "1", "full"]
+    assert all(all(cell for cell in line) for line in table)
+    md = (tmp_path / f"{GRASP}.md").read_text().splitlines()
+    header = next(ln for ln in md if ln.startswith("| n_z"))
+    assert header.startswith("| n_z | J1+J2 | J1 [m^2] | J2 [-] | only J1 [m^2] |")
+    body = [ln for ln in md if ln.startswith("| ") and not ln.startswith("| n_z")]
+    assert [ln.split("|")[1].strip() for ln in body] == ["15", "1", "full"]
+    j1 = body[0].split("|")[3].strip()
+    assert "e" in j1 and float(j1) == pytest.approx(rows[0]["J1_m2"], rel=1e-2)
+    assert summary["rows"] == 6 and summary["cpu"] and summary["versions"]["casadi"]
+    assert set(summary["counts"][GRASP]) == {"j1+j2", "j1"}
+    assert summary["total_solve_time_s"] > 0
+
+
+@needs_csv
+def test_plot_is_written(small_sweep, tmp_path):
+    _, rows = small_sweep
+    path = sweep.objectives_plot(rows, tmp_path / "objectives.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(tmp_path.glob(".*tmp*"))
+
+
+@needs_csv
+def test_parallel_gives_the_same_rows_and_records_errors(small_sweep, tmp_path):
+    _, serial = small_sweep
+    # n_z = 99 is more synergies than the matrix has: those rows raise in their worker
+    rows = sweep.run_sweep(
+        (GRASP,), tmp_path, n_z_values=(99, 1), synergy_file=CSV, progress=False, jobs=2,
+        save_results=False,
+    )  # fmt: skip
+    by = {r["key"]: r for r in rows}
+    assert len(rows) == 6 and all(r["pid"] != os.getpid() for r in rows)
+    for obj in ("j1+j2", "j1"):
+        bad = by[f"tripod__synergy__nz99__{obj}"]
+        assert bad["status"] == "error" and "n_z" in bad["error"]
+    same = [r for r in serial if r["n_z"] != 15]
+    assert len(same) == 4
+    for b in same:
+        a = by[b["key"]]
+        assert a["settings_hash"] == b["settings_hash"]
+        assert (a["status"], a["converged"], a["iterations"]) == (
+            b["status"], b["converged"], b["iterations"],
+        )  # fmt: skip
+        for k in ("J1_m2", "J2"):
+            assert a[k] == pytest.approx(b[k], rel=1e-6, abs=1e-20)
+
+
+def test_paper_tables_transcribed():
+    for table in sweep.PAPER_TABLES.values():
+        assert sorted(table) == list(range(1, 16))
+    assert sweep.PAPER_TABLES["prismatic"][2][:3] == (None, None, None)
+    assert sweep.PAPER_TABLES["tripod"][3][3] == 2.78e-22
+    assert sweep.paper_converged("prismatic", 14, "j1+j2") is False  # J1 1.04e-12 > 1e-12
+    assert sweep.paper_converged("prismatic", 2, "j1+j2") is None
+    assert sweep.paper_converged("tripod", 13, "j1+j2") is True
+
+
+def test_overrides_may_not_set_the_swept_settings(tmp_path):
+    with pytest.raises(ValueError, match="n_z"):
+        sweep.run_sweep((GRASP,), tmp_path, overrides={"n_z": 3}, **FULL_ONLY)
