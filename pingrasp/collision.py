@@ -60,12 +60,25 @@ def hand_primitives(hand: Hand) -> list[HandPrimitive]:
         if kind in ("Cylinder", "Capsule"):
             h = g.geometry.halfLength
             pts = np.array([M.act(np.array([0, 0, s * h])) for s in (-1.0, 1.0)])
-            out.append(HandPrimitive(g.name, link, g.parentJoint, pts, g.geometry.radius, kind == "Capsule"))
+            out.append(
+                HandPrimitive(
+                    g.name, link, g.parentJoint, pts, g.geometry.radius, kind == "Capsule"
+                )
+            )
         elif kind == "Sphere":
-            out.append(HandPrimitive(g.name, link, g.parentJoint, M.translation[None, :], g.geometry.radius, True))
+            out.append(
+                HandPrimitive(
+                    g.name, link, g.parentJoint, M.translation[None, :], g.geometry.radius, True
+                )
+            )
         elif kind == "Box":
             hs = g.geometry.halfSide
-            corners = [M.act(np.array([sx, sy, sz]) * hs) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+            corners = [
+                M.act(np.array([sx, sy, sz]) * hs)
+                for sx in (-1, 1)
+                for sy in (-1, 1)
+                for sz in (-1, 1)
+            ]
             out.append(HandPrimitive(g.name, link, g.parentJoint, np.array(corners), 0.0, True))
         else:
             log.warning("non-interpenetration: skipping %s (%s) of link %s", g.name, kind, link)
@@ -103,7 +116,7 @@ class SeparationConstraints:
         return 4 * len(self.primitives)
 
     def build(self, oMi: list, P_obj, gs: list, lbg: list, ubg: list) -> ca.SX:
-        """Append the constraints for placements ``oMi``; returns the new variables [n; b] per shape."""
+        """Append the constraints for placements ``oMi``; return the variables [n; b] per shape."""
         vs = []
         for prim in self.primitives:
             v = ca.SX.sym(f"sep_{prim.name}", 4)

@@ -279,7 +279,9 @@ class Box(GraspObject):
     def residual(cls, x, P):
         p, R, y, h = cls._local(x, P)
         clamped = ca.fmin(ca.fmax(y, -h), h)
-        inside = ca.logic_and(ca.logic_and(ca.fabs(y[0]) < h[0], ca.fabs(y[1]) < h[1]), ca.fabs(y[2]) < h[2])
+        inside = ca.logic_and(
+            ca.logic_and(ca.fabs(y[0]) < h[0], ca.fabs(y[1]) < h[1]), ca.fabs(y[2]) < h[2]
+        )
         # inside: push the coordinate with the smallest clearance onto its face
         clear = h - ca.fabs(y)
         k0 = ca.logic_and(clear[0] <= clear[1], clear[0] <= clear[2])
