@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pingrasp.exceptions import ScenarioError
-from pingrasp.objects import Cylinder, Sphere, make_object, rotation_from_rpy
+from pingrasp.objects import Box, Capsule, Cylinder, Sphere, make_object, rotation_from_rpy
 
 RNG = np.random.default_rng(7)
 
@@ -111,3 +111,57 @@ def test_bad_objects_are_clear_errors(spec, message):
 def test_rotation_must_be_a_rotation():
     with pytest.raises(ScenarioError, match="not a rotation"):
         Sphere(rotation=np.diag([1.0, 1.0, -1.0]))
+
+
+@pytest.mark.parametrize(
+    "obj",
+    [
+        Box(
+            position=[0.01, 0.0, 0.02],
+            rotation=rotation_from_rpy((0.4, 0.1, -0.7)),
+            size_x=0.04,
+            size_y=0.06,
+            size_z=0.02,
+        ),
+        Capsule(
+            position=[0.0, 0.01, 0.0],
+            rotation=rotation_from_rpy((0.2, 1.1, 0.3)),
+            radius=0.015,
+            length=0.06,
+        ),
+    ],
+    ids=["box", "capsule"],
+)
+def test_box_and_capsule_residuals_match_coal(obj):
+    for _ in range(300):
+        x = obj.position + RNG.uniform(-0.06, 0.06, size=3)
+        g = _residual(obj, x)
+        if not obj.contains(x):
+            assert abs(np.linalg.norm(g) - _coal_point_distance(obj, x)) < 1e-7
+        else:
+            assert obj.signed_distance(x) < 0
+        # x + g is on the surface: coal says it is at distance ~0
+        assert abs(_coal_point_distance(obj, x + g)) < 1e-7
+
+
+def test_box_centre_direction_is_the_face_normal_on_a_face():
+    b = Box(size_x=0.06, size_y=0.04, size_z=0.02)
+    x = np.array([0.005, 0.02, 0.003])  # on the +y face, away from its edges
+    d = np.array(b.centre_direction(ca.DM(x), ca.DM(b.params()))).ravel()
+    np.testing.assert_allclose(d / np.linalg.norm(d), [0, 1, 0], atol=1e-15)
+
+
+def test_capsule_centre_direction_is_from_its_segment():
+    c = Capsule(radius=0.01, length=0.04)
+    x = np.array([0.0, 0.01, 0.03])  # beyond the segment's end (z = 0.02)
+    d = np.array(c.centre_direction(ca.DM(x), ca.DM(c.params()))).ravel()
+    np.testing.assert_allclose(d, [0.0, 0.01, 0.01], atol=1e-15)
+
+
+def test_make_object_builds_boxes_and_capsules():
+    assert make_object({"type": "box", "size_x": 0.1, "size_y": 0.05, "size_z": 0.02}).kind == "box"
+    assert make_object(
+        {"type": "capsule", "radius": 0.01, "length": 0.05}
+    ).coal_shape().halfLength == pytest.approx(0.025)
+    with pytest.raises(ScenarioError, match="size_y must be a positive"):
+        make_object({"type": "box", "size_y": -1.0})

@@ -1,0 +1,104 @@
+"""Non-interpenetration: support functions, separating planes, and the constrained grasps (issue 4).
+
+Acceptance: with non-interpenetration on, tripod and prismatic grasps converge
+(J1 <= 1e-12 m^2, |J2| <= 1e-10) for n_z = 15 and 5 with J1 + J2, and coal
+reports a maximum penetration <= 1e-4 m over every link.
+"""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from pingrasp.collision import PENETRATION_TOLERANCE, SeparationConstraints, hand_primitives
+from pingrasp.hand import Hand
+from pingrasp.objects import Box, Capsule, Cylinder, Sphere, rotation_from_rpy
+from pingrasp.scenario import Scenario
+
+RNG = np.random.default_rng(11)
+OBJECTS = [
+    Sphere(position=[0.01, 0.02, 0.03], radius=0.03),
+    Cylinder(
+        position=[0.0, 0.01, 0.0],
+        rotation=rotation_from_rpy((0.3, 1.0, -0.2)),
+        radius=0.02,
+        length=0.1,
+    ),
+    Box(
+        position=[0.02, 0.0, -0.01],
+        rotation=rotation_from_rpy((0.5, -0.4, 1.2)),
+        size_x=0.05,
+        size_y=0.03,
+        size_z=0.08,
+    ),
+    Capsule(
+        position=[0.0, 0.0, 0.02],
+        rotation=rotation_from_rpy((1.0, 0.2, 0.0)),
+        radius=0.015,
+        length=0.07,
+    ),
+]
+
+
+def _surface_samples(obj, n=4000):
+    """Points of the object (surface and inside), by rejection from its bounding box."""
+    L = 0.12
+    pts = obj.position + RNG.uniform(-L, L, size=(n * 20, 3))
+    return np.array([p for p in pts if obj.contains(p)][:n])
+
+
+@pytest.mark.parametrize("obj", OBJECTS, ids=lambda o: o.kind)
+def test_lower_support_is_the_minimum_of_n_dot_x(obj):
+    pts = _surface_samples(obj)
+    for _ in range(20):
+        n = RNG.normal(size=3)
+        n /= np.linalg.norm(n)
+        s = min(float(v) for v in obj.lower_support(ca.DM(n), ca.DM(obj.params())))
+        sampled = float((pts @ n).min())
+        # a bound from below that the samples approach from above
+        assert s <= sampled + 1e-9
+        assert sampled - s < 0.01
+
+
+def test_hand_primitives_cover_every_collision_shape():
+    hand = Hand("hand")
+    prims = hand_primitives(hand)
+    assert len(prims) == len(hand.collision_model.geometryObjects) == 16
+    palm = [p for p in prims if p.link == "palm"][0]
+    assert palm.points.shape == (8, 3) and palm.radius == 0.0
+    digit = [p for p in prims if p.link == "index_distal"][0]
+    assert digit.points.shape == (2, 3) and not digit.exact
+    # the capsule's axis end points are the two ends of the cylinder's axis
+    assert np.linalg.norm(digit.points[1] - digit.points[0]) == pytest.approx(
+        2 * hand.surface("index").half_length
+    )
+
+
+def test_contact_links_can_be_excluded():
+    hand = Hand("hand")
+    sep = SeparationConstraints(hand, Sphere, exclude=("index_distal",))
+    assert "index_distal" not in {p.link for p in sep.primitives}
+    assert sep.n_variables == 4 * 15
+    assert sep.tolerance == PENETRATION_TOLERANCE
+
+
+@pytest.mark.parametrize("grasp", ["tripod", "prismatic"])
+@pytest.mark.parametrize("n_z", [15, 5])
+def test_constrained_grasps_converge_without_penetration(solver, with_santello, grasp, n_z):
+    sc = Scenario.load(grasp).replace(n_z=n_z, objective="j1+j2", non_penetration="final")
+    r = solver.solve(sc)
+    assert r.J1 <= 1e-12, f"{r.status}: J1 = {r.J1:.3e}"
+    assert abs(r.J2) <= 1e-10
+    assert r.converged
+    v = r.verification
+    assert v["max_penetration"] <= 1e-4, v["penetrating_links"]
+    assert v["max_contact_gap"] <= 1e-6
+    assert r.info["non_penetration"] == "final" and len(r.info["stages"]) == 1
+
+
+def test_the_paper_problem_penetrates_where_the_constrained_one_does_not(solver, with_santello):
+    """Figure 4 of the paper shows penetrating grasps; the prismatic J1 + J2 grasp here too."""
+    sc = Scenario.load("prismatic").replace(n_z=15, objective="j1+j2")
+    free = solver.solve(sc)
+    assert free.converged and free.verification["max_penetration"] > 1e-3
+    held = solver.solve(sc.replace(non_penetration="final"))
+    assert held.converged and held.verification["max_penetration"] <= 1e-4
