@@ -115,26 +115,29 @@ class SeparationConstraints:
     def n_variables(self) -> int:
         return 4 * len(self.primitives)
 
-    def build(self, oMi: list, P_obj, gs: list, lbg: list, ubg: list) -> ca.SX:
-        """Append the constraints for placements ``oMi``; return the variables [n; b] per shape."""
-        vs = []
+    def build(self, oMi: list, P_obj, add, skip=()) -> list[tuple[HandPrimitive, ca.SX, list[int]]]:
+        """Planes of one node for placements ``oMi``.
+
+        ``add(expr, lower, upper)`` appends constraint rows and returns their
+        indices; shapes named in ``skip`` get no plane.  Returns, per shape, the
+        new variables [n; b] and the rows they enter, so a solve can switch a
+        plane off (rows relaxed, variables fixed).
+        """
+        out = []
+        half = self.tolerance / 2
         for prim in self.primitives:
+            if prim.name in skip:
+                continue
             v = ca.SX.sym(f"sep_{prim.name}", 4)
             n, b = v[:3], v[3]
             R, p = oMi[prim.joint]
-            gs.append(ca.dot(n, n) - 1)
-            lbg.append(np.zeros(1))
-            ubg.append(np.zeros(1))
+            rows = add(ca.dot(n, n) - 1, 0.0, 0.0)
             for pt in prim.points:
-                gs.append(ca.dot(n, p + R @ ca.DM(pt)) + prim.radius - b)
-                lbg.append(np.full(1, -np.inf))
-                ubg.append(np.full(1, self.tolerance / 2))
+                rows += add(ca.dot(n, p + R @ ca.DM(pt)) + prim.radius - b, -np.inf, half)
             for s in self.object_type.lower_support(n, P_obj):
-                gs.append(s - b)
-                lbg.append(np.full(1, -self.tolerance / 2))
-                ubg.append(np.full(1, np.inf))
-            vs.append(v)
-        return ca.vertcat(*vs)
+                rows += add(s - b, -half, np.inf)
+            out.append((prim, v, rows))
+        return out
 
     def initial_guess(self, q: np.ndarray, obj) -> np.ndarray:
         """Planes between each shape and the object centre, at configuration q."""

@@ -3,8 +3,9 @@
 The spec (TOML, beside the URDF by default) holds everything hand-specific that
 a URDF cannot say: which links are the contact links, how the hand's joints
 correspond to the joints of a synergy matrix, the finger-coordination
-constraints of the full-joint model and a rest posture.  No code in pingrasp
-names a link or a joint of a particular hand.
+constraints of the full-joint model, a rest posture and the hand's own default
+synergy basis (``[synergies] default = FILE``, see :mod:`pingrasp.derive`).  No
+code in pingrasp names a link or a joint of a particular hand.
 """
 
 from __future__ import annotations
@@ -68,6 +69,8 @@ class HandSpec:
     ratios: list[RatioCoupling] = field(default_factory=list)
     bands: list[BandCoupling] = field(default_factory=list)
     posture: dict[str, float] = field(default_factory=dict)
+    # [synergies] default = FILE: the hand's own synergy basis (relative to the spec)
+    default_synergies: Path | None = None
 
     @classmethod
     def load(cls, path: str | Path) -> HandSpec:
@@ -83,7 +86,7 @@ class HandSpec:
     @classmethod
     def from_dict(cls, data: dict, path: Path | None = None) -> HandSpec:
         where = path if path is not None else "<spec>"
-        known = {"hand", "contacts", "synergy_map", "coordination", "posture"}
+        known = {"hand", "contacts", "synergy_map", "coordination", "posture", "synergies"}
         unknown = set(data) - known
         if unknown:
             raise SpecError(where, f"unknown section(s) {sorted(unknown)}; known: {sorted(known)}")
@@ -128,6 +131,17 @@ class HandSpec:
             spec.bands.append(BandCoupling(a, bb, d))
         for joint, value in data.get("posture", {}).items():
             spec.posture[joint] = _number(where, f"[posture] {joint}", value)
+        syn = data.get("synergies", {})
+        if not isinstance(syn, dict):
+            raise SpecError(where, f"[synergies] must be a table (default = FILE), got {syn!r}")
+        bad = set(syn) - {"default"}
+        if bad:
+            raise SpecError(where, f"[synergies] unknown key(s) {sorted(bad)}; known: default")
+        if "default" in syn:
+            if not isinstance(syn["default"], str) or not syn["default"].strip():
+                msg = f"[synergies] default must be a file name, got {syn['default']!r}"
+                raise SpecError(where, msg)
+            spec.default_synergies = base / syn["default"]
         return spec
 
 
@@ -153,6 +167,7 @@ class ContactSurface:
     radius: float
     half_length: float
     placement: np.ndarray
+    geometry: str = ""  # name of the collision object in the GeometryModel
 
 
 def _check_xml(path: Path) -> ET.Element:
@@ -370,7 +385,9 @@ class Hand:
                 g = obj.geometry
                 half = float(getattr(g, "halfLength", 0.0))
                 fMg = self.model.frames[fid].placement.inverse() * obj.placement
-                return ContactSurface(role, link, fid, kind, float(g.radius), half, fMg.homogeneous)
+                return ContactSurface(
+                    role, link, fid, kind, float(g.radius), half, fMg.homogeneous, obj.name
+                )
         kinds = sorted({type(o.geometry).__name__ for o in objs})
         raise ContactGeometryError(
             link, f"collision geometry is {', '.join(kinds)}; supported: {', '.join(SURFACE_KINDS)}"

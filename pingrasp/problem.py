@@ -12,14 +12,19 @@ Unknowns (multiple shooting over N time nodes, n = 1 ... N):
 * xi_i, two surface coordinates of each contact point rho_i on its contact
   link (see :mod:`pingrasp.contacts`).
 
-Objective J = J1 (Eq. 4) or J1 + J2 (Eq. 5) at the final node q_N.
+Objective J = J1 (Eq. 4) or J1 + J2 (Eq. 5) at the final node q_N, written
+J1 + w J2 with the weight w in {0, 1} a parameter.
 Constraints: joint limits at every node (bounds on q_n), per-node increment
-bounds (so the motion is a reach, not a jump), and for the full model the finger
-coordination of the hand's spec at every node.
+bounds (so the motion is a reach, not a jump), for the full model the finger
+coordination of the hand's spec at every node, and optionally separating planes
+between the hand and the object (:mod:`pingrasp.collision`).
 
-Parameters (change without rebuilding): the object's pose and dimensions and
-the initial configuration q_0.  The structure (hand, object type, contacts,
-n_z, N, objective) fixes the NLP.
+One NLP per structure (hand, object type, contacts, N, synergy or full model,
+nodes that carry planes) serves every solve of it: the object's pose and size,
+q_0 and the J2 weight are parameters; n_z selects amplitudes by their bounds (the
+others are fixed at 0, which IPOPT removes from the problem); planes are switched
+off by relaxing their rows and fixing their variables.  A whole synergy sweep of
+a grasp (n_z = 15 ... 1, both objectives) is one build.
 """
 
 from __future__ import annotations
@@ -67,17 +72,21 @@ class ReachBounds:
 class SolverOptions:
     """IPOPT settings: one configuration for every solve of a sweep."""
 
-    tol: float = 1e-14
-    acceptable_tol: float = 1e-10
+    tol: float = 1e-10
+    acceptable_tol: float = 1e-8
+    # with non-interpenetration the contacts close against constraints, and at
+    # tol = 1e-10 IPOPT stops with J1 ~ 3e-11 m^2: those solves use a tighter tol
+    tol_planes: float = 1e-14
+    acceptable_tol_planes: float = 1e-10
     max_iter: int = 1000
     print_level: int = 0
     linear_solver: str = "mumps"
     extra: dict = field(default_factory=dict)
 
-    def ipopt(self) -> dict:
+    def ipopt(self, planes: bool = False) -> dict:
         opts = {
-            "tol": self.tol,
-            "acceptable_tol": self.acceptable_tol,
+            "tol": self.tol_planes if planes else self.tol,
+            "acceptable_tol": self.acceptable_tol_planes if planes else self.acceptable_tol,
             "max_iter": self.max_iter,
             "print_level": self.print_level,
             "linear_solver": self.linear_solver,
@@ -88,7 +97,7 @@ class SolverOptions:
 
 
 class GraspProblem:
-    """The NLP for one structure; :meth:`solve` takes an object and an initial posture."""
+    """The NLP for one structure; :meth:`solve` takes an object, q_0, n_z and the objective."""
 
     def __init__(
         self,
@@ -103,12 +112,18 @@ class GraspProblem:
         bounds: ReachBounds | None = None,
         options: SolverOptions | None = None,
         non_penetration: str = "off",
+        planes: str | None = None,
     ):
+        """``n_z``, ``objective``, ``non_penetration``: defaults of :meth:`solve`.
+
+        ``planes`` ("off", "final", "all"): the nodes that carry separating planes,
+        by default those that ``non_penetration`` needs.
+        """
         t0 = time.perf_counter()
         self.hand = hand
         self.object_type = object_type
         self.objective = check_objective(objective)
-        if not isinstance(nodes, (int, np.integer)) or nodes < 1:
+        if isinstance(nodes, bool) or not isinstance(nodes, (int, np.integer)) or nodes < 1:
             raise ScenarioError(f"nodes (N) must be a whole number >= 1, got {nodes!r}")
         self.nodes = int(nodes)
         if not contacts:
@@ -126,40 +141,27 @@ class GraspProblem:
             self.S = None
             self.n_a = hand.n_joints
         else:
-            k = synergies.S.shape[1]
-            if n_z is None or not (1 <= int(n_z) <= k):
-                raise ScenarioError(f"n_z must be in 1 ... {k} (the matrix's columns), got {n_z!r}")
             self.model_kind = "synergy"
-            self.S = np.asarray(synergies.select(int(n_z)), dtype=float)
-            self.n_a = int(n_z)
-        self.n_z = None if self.S is None else self.n_a
-        if non_penetration not in MODES:
-            raise ScenarioError(
-                f"non_penetration must be one of {list(MODES)}, got {non_penetration!r}"
-            )
+            self.S = np.asarray(synergies.S, dtype=float)
+            self.n_a = self.S.shape[1]
+            self._check_n_z(n_z)
+        self.n_z = None if self.S is None else int(n_z)
+        for name, value in (("non_penetration", non_penetration), ("planes", planes)):
+            if value is not None and value not in MODES:
+                raise ScenarioError(f"{name} must be one of {list(MODES)}, got {value!r}")
         self.non_penetration = non_penetration
-        # With J1 + J2 the contact digits need no planes of their own: at J1 = J2 = 0 a
-        # digit and the object touch with opposite normals, and two convex bodies that
-        # do are separated by their common tangent plane.  Their planes would be active
-        # at the solution with zero multipliers (no strict complementarity), which
-        # stalls the interior-point method; with J1 alone they are needed.
-        exclude = tuple(self.contact_links) if self.objective == "j1+j2" else ()
-        self.separation = (
-            None
-            if non_penetration == "off"
-            else SeparationConstraints(hand, object_type, exclude=exclude)
-        )
+        self.planes = planes if planes is not None else non_penetration
+        self.separation = None if self.planes == "off" else SeparationConstraints(hand, object_type)
         self.kin = SymbolicKinematics(hand.model)
         self._qidx = self._joint_q_indices()
         self._build()
-        # with non-interpenetration, the first stage is the same NLP without it (see solve)
-        self._free = None
-        if self.separation is not None:
-            self._free = GraspProblem(
-                hand, object_type, contacts, synergies=synergies, n_z=n_z, nodes=nodes,
-                objective=objective, bounds=bounds, options=options,
-            )  # fmt: skip
         self.build_time = time.perf_counter() - t0
+
+    def _check_n_z(self, n_z) -> int:
+        k = self.n_a
+        if isinstance(n_z, bool) or not isinstance(n_z, (int, np.integer)) or not 1 <= n_z <= k:
+            raise ScenarioError(f"n_z must be in 1 ... {k} (the matrix's columns), got {n_z!r}")
+        return int(n_z)
 
     # -- structure --------------------------------------------------------------------------
     def _joint_q_indices(self) -> np.ndarray:
@@ -180,17 +182,40 @@ class GraspProblem:
     def n_constraints(self) -> int:
         return self._ng
 
+    def _add(self, expr, lower, upper) -> list[int]:
+        """Append constraint rows lower <= expr <= upper; return their indices."""
+        n = int(expr.numel())
+        self._gs.append(expr)
+        self._lbg.append(np.broadcast_to(np.asarray(lower, float), (n,)).copy())
+        self._ubg.append(np.broadcast_to(np.asarray(upper, float), (n,)).copy())
+        rows = list(range(self._row, self._row + n))
+        self._row += n
+        return rows
+
+    def _var(self, name: str, n: int, lower, upper) -> tuple[ca.SX, int]:
+        return self._attach(ca.SX.sym(name, n), lower, upper)
+
+    def _attach(self, v: ca.SX, lower, upper) -> tuple[ca.SX, int]:
+        """Register a symbol as unknowns with bounds; return it and its offset in x."""
+        n = int(v.numel())
+        self._xs.append(v)
+        self._lbx.append(np.broadcast_to(np.asarray(lower, float), (n,)).copy())
+        self._ubx.append(np.broadcast_to(np.asarray(upper, float), (n,)).copy())
+        off = self._col
+        self._col += n
+        return v, off
+
     def _build(self) -> None:
         m = self.hand.model
         nq, N, na = m.nq, self.nodes, self.n_a
         n_obj = self.object_type.n_params()
-        P = ca.SX.sym("p", n_obj + nq)
-        P_obj, q0 = P[:n_obj], P[n_obj:]
-        xs, lbx, ubx = [], [], []
-        gs, lbg, ubg = [], [], []
+        P = ca.SX.sym("p", n_obj + nq + 1)
+        P_obj, q0, w2 = P[:n_obj], P[n_obj : n_obj + nq], P[-1]
+        self._xs, self._lbx, self._ubx, self._col = [], [], [], 0
+        self._gs, self._lbg, self._ubg, self._row = [], [], [], 0
         B = self.bounds
         w_step = np.r_[np.full(3, B.translation / N), np.full(3, B.rotation / N)]
-        a_step = np.full(na, (B.synergy if self.S is not None else B.joint) / N)
+        self._a_step = (B.synergy if self.S is not None else B.joint) / N
         q_lo, q_hi = np.full(nq, -np.inf), np.full(nq, np.inf)
         jq = self._qidx
         valid = jq >= 0
@@ -201,32 +226,21 @@ class GraspProblem:
         q_prev = q0
         q_nodes = []
         self._layout = []  # (offset of w_n, offset of a_n, offset of q_n)
-        off = 0
         for _ in range(N):
-            w = ca.SX.sym("w", 6)
-            a = ca.SX.sym("a", na)
-            q = ca.SX.sym("q", nq)
-            self._layout.append((off, off + 6, off + 6 + na))
-            off += 6 + na + nq
-            xs += [w, a, q]
-            lbx += [-w_step, -a_step, q_lo]
-            ubx += [w_step, a_step, q_hi]
+            w, ow = self._var("w", 6, -w_step, w_step)
+            a, oa = self._var("a", na, -self._a_step, self._a_step)
+            q, oq = self._var("q", nq, q_lo, q_hi)
+            self._layout.append((ow, oa, oq))
             dq_joints = a if S is None else S @ a
-            v = ca.vertcat(w, dq_joints)
-            gs.append(q - self.kin.integrate(q_prev, v))
-            lbg.append(np.zeros(nq))
-            ubg.append(np.zeros(nq))
+            self._add(q - self.kin.integrate(q_prev, ca.vertcat(w, dq_joints)), 0.0, 0.0)
             if S is None:
-                self._coordination(q, gs, lbg, ubg)
+                self._coordination(q)
             q_nodes.append(q)
             q_prev = q
-        xi = ca.SX.sym("xi", 2 * len(self.surfaces))
-        self._xi_offset = off
-        xs.append(xi)
-        for s in self.surfaces:
-            lo, hi = surface_bounds(s)
-            lbx.append(lo)
-            ubx.append(hi)
+        lo, hi = zip(*(surface_bounds(s) for s in self.surfaces), strict=True)
+        xi, self._xi_offset = self._var(
+            "xi", 2 * len(self.surfaces), np.concatenate(lo), np.concatenate(hi)
+        )
         # contact points and normals at the final node
         oMi = self.kin.placements(q_prev)
         points, normals = [], []
@@ -242,53 +256,65 @@ class GraspProblem:
         for x in points:
             d = self.object_type.centre_direction(x, P_obj)
             for expr in [ca.dot(d, d) - core**2, *self.object_type.contact_region(x, P_obj)]:
-                gs.append(expr)
-                lbg.append(np.zeros(1))
-                ubg.append(np.full(1, np.inf))
-        # non-interpenetration: separating planes at the final node or at every node
-        self._sep_offset = off + xi.numel()
-        self._sep_nodes = []
+                self._add(expr, 0.0, np.inf)
+        # non-interpenetration of each contact digit at the final node: the plane
+        # tangent to the digit at rho_i (the digit lies behind it, being convex) must
+        # have the object in front of it, up to the tolerance.  It needs no unknowns,
+        # and a closed tangential contact has slack tolerance / 2 in it (a free plane
+        # of the digit would be exactly active there).  Used with J1 alone.
+        self._tangent_rows = []
         if self.separation is not None:
-            nodes = q_nodes if self.non_penetration == "all" else q_nodes[-1:]
-            for k, qn in enumerate(nodes):
-                oMn = oMi if qn is q_prev else self.kin.placements(qn)
-                v = self.separation.build(oMn, P_obj, gs, lbg, ubg)
-                xs.append(v)
-                lbx.append(np.r_[np.full(v.numel(), -np.inf)])
-                ubx.append(np.r_[np.full(v.numel(), np.inf)])
-                self._sep_nodes.append(N - len(nodes) + k + 1)
+            half = self.separation.tolerance / 2
+            for x, n in zip(points, normals, strict=True):
+                rows = []
+                for s_lo in self.object_type.lower_support(n, P_obj):
+                    rows += self._add(s_lo - ca.dot(n, x), -half, np.inf)
+                self._tangent_rows.append(rows)
+        contact_shapes = {s.geometry for s in self.surfaces}
+        # separating planes: (node, primitive, variable offset, rows)
+        self._planes = []
+        if self.separation is not None:
+            nodes = range(1, N + 1) if self.planes == "all" else [N]
+            for node in nodes:
+                qn = q_nodes[node - 1]
+                oMn = oMi if node == N else self.kin.placements(qn)
+                # at the final node the tangent planes above stand in for the digits'
+                skip = contact_shapes if node == N else ()
+                for prim, v, rows in self.separation.build(oMn, P_obj, self._add, skip):
+                    _, off = self._attach(v, -np.inf, np.inf)
+                    self._planes.append((node, prim, off, rows))
         J1 = contact_closure(self.object_type, points, P_obj)
         J2 = tangential_contact(self.object_type, points, normals, P_obj)
-        J = J1 if self.objective == "j1" else J1 + J2
-        x = ca.vertcat(*xs)
-        g = ca.vertcat(*gs)
+        x = ca.vertcat(*self._xs)
+        g = ca.vertcat(*self._gs)
         self._nx, self._ng = int(x.numel()), int(g.numel())
-        self._lbx, self._ubx = np.concatenate(lbx), np.concatenate(ubx)
-        self._lbg, self._ubg = np.concatenate(lbg), np.concatenate(ubg)
-        nlp = {"x": x, "p": P, "f": J, "g": g}
-        opts = {"ipopt": self.options.ipopt(), "print_time": False}
-        self.solver = ca.nlpsol("grasp", "ipopt", nlp, opts)
+        self._lbx, self._ubx = np.concatenate(self._lbx), np.concatenate(self._ubx)
+        self._lbg, self._ubg = np.concatenate(self._lbg), np.concatenate(self._ubg)
+        del self._xs, self._gs
+        self._nlp = {"x": x, "p": P, "f": J1 + w2 * J2, "g": g}
+        self.solver = self._nlpsol(planes=False)
+        self._solver_planes = self._nlpsol(planes=True) if self.separation is not None else None
         self._evaluate = ca.Function(
             "evaluate", [x, P], [J1, J2, ca.horzcat(*points), ca.horzcat(*normals)]
         )
 
-    def _coordination(self, q, gs, lbg, ubg) -> None:
+    def _nlpsol(self, planes: bool) -> ca.Function:
+        opts = {"ipopt": self.options.ipopt(planes), "print_time": False}
+        return ca.nlpsol("grasp", "ipopt", self._nlp, opts)
+
+    def _coordination(self, q) -> None:
         """Finger coordination of the full model (spec [coordination]) at one node."""
         spec, h, jq = self.hand.spec, self.hand, self._qidx
         for r in spec.ratios:
             a, b = jq[h.v_index(r.joint)], jq[h.v_index(r.reference)]
-            gs.append(q[a] - r.ratio * q[b])
-            lbg.append(np.zeros(1))
-            ubg.append(np.zeros(1))
+            self._add(q[a] - r.ratio * q[b], 0.0, 0.0)
         for band in spec.bands:
             a, b = jq[h.v_index(band.a)], jq[h.v_index(band.b)]
-            gs.append(q[a] - q[b])
-            lbg.append(np.array([-band.max_difference]))
-            ubg.append(np.array([band.max_difference]))
+            self._add(q[a] - q[b], -band.max_difference, band.max_difference)
 
     # -- solving ----------------------------------------------------------------------------
-    def initial_guess(self, obj: GraspObject, q0: np.ndarray) -> np.ndarray:
-        """Cold start: no motion (u = 0, q_n = q_0), contacts facing the object."""
+    def initial_guess(self, obj: GraspObject, q0: np.ndarray, trajectory=None) -> np.ndarray:
+        """Cold start: no motion (u = 0, q_n = q_0), contacts facing the object, planes at q_0."""
         x0 = np.zeros(self._nx)
         for _, _, oq in self._layout:
             x0[oq : oq + len(q0)] = q0
@@ -300,12 +326,28 @@ class GraspProblem:
             oMf = d.oMf[s.frame_id]
             to_obj = oMf.rotation.T @ (obj.position - oMf.translation)
             x0[self._xi_offset + 2 * k] = facing_angle(s, to_obj)
-        if self.separation is not None:
-            guess = self.separation.initial_guess(q0, obj)
-            for k in range(len(self._sep_nodes)):
-                o = self._sep_offset + k * len(guess)
-                x0[o : o + len(guess)] = guess
+        self._guess_planes(x0, obj, trajectory)
         return x0
+
+    def _guess_planes(self, x0, obj, trajectory=None) -> None:
+        """Planes between each shape and the object at each node's posture."""
+        if self.separation is None:
+            return
+        q0 = self._unpack_q0(x0) if trajectory is None else None
+        cache = {}
+        for node, prim, off, _ in self._planes:
+            if node not in cache:
+                q = trajectory[node] if trajectory is not None else q0
+                guess = self.separation.initial_guess(q, obj)
+                cache[node] = {
+                    p.name: guess[4 * i : 4 * i + 4]
+                    for i, p in enumerate(self.separation.primitives)
+                }
+            x0[off : off + 4] = cache[node][prim.name]
+
+    def _unpack_q0(self, x0):
+        oq = self._layout[0][2]
+        return x0[oq : oq + self.hand.model.nq]
 
     def check_q0(self, q0: np.ndarray) -> np.ndarray:
         q0 = np.asarray(q0, dtype=float).ravel()
@@ -332,34 +374,86 @@ class GraspProblem:
                 names[self._qidx[k]] = name
         return names
 
-    def solve(self, obj: GraspObject, q0: np.ndarray, x0: np.ndarray | None = None) -> GraspResult:
-        """Solve for one object and initial configuration; ``x0`` warm-starts the unknowns."""
+    def _bounds_for(self, n_z, objective, non_penetration, x0):
+        """Variable and constraint bounds of one solve: n_z, objective and planes selected."""
+        lbx, ubx = self._lbx.copy(), self._ubx.copy()
+        lbg, ubg = self._lbg.copy(), self._ubg.copy()
+        if self.S is not None:
+            for _, oa, _ in self._layout:  # amplitudes beyond n_z fixed at 0
+                lbx[oa + n_z : oa + self.n_a] = 0.0
+                ubx[oa + n_z : oa + self.n_a] = 0.0
+        active = {"off": (), "final": (self.nodes,), "all": range(1, self.nodes + 1)}
+        for node, _, off, rows in self._planes:
+            if node not in active[non_penetration]:
+                lbx[off : off + 4] = ubx[off : off + 4] = x0[off : off + 4]
+                lbg[rows] = -np.inf
+                ubg[rows] = np.inf
+        # With J1 + J2 the contact digits need no constraint at the final node: at
+        # J1 = J2 = 0 a digit and the object touch with opposite normals, and two
+        # convex bodies that do are separated by their common tangent plane.  A
+        # constraint there sits at the solution with a zero multiplier (no strict
+        # complementarity) and stalled IPOPT on half the rows; with J1 alone the
+        # tangent planes are needed and kept.
+        if non_penetration == "off" or objective == "j1+j2":
+            for rows in self._tangent_rows:
+                lbg[rows] = -np.inf
+                ubg[rows] = np.inf
+        return lbx, ubx, lbg, ubg
+
+    def solve(
+        self,
+        obj: GraspObject,
+        q0: np.ndarray,
+        x0: np.ndarray | None = None,
+        *,
+        n_z: int | None = None,
+        objective: str | None = None,
+        non_penetration: str | None = None,
+    ) -> GraspResult:
+        """Solve for one object and initial configuration; ``x0`` warm-starts the unknowns.
+
+        ``n_z``, ``objective`` and ``non_penetration`` default to the constructor's.
+        With non-interpenetration and no ``x0`` the solve has two stages, the same
+        rule for every solve: the grasp without the planes (which converges
+        reliably from a cold start), then with them, from that grasp and planes
+        placed along its trajectory.  A cold start with the planes wanders (the
+        planes of a reaching hand are far from those of the grasp) and failed on
+        half of the paper's rows.
+        """
         if not isinstance(obj, self.object_type):
             raise ScenarioError(
                 f"this problem was built for a {self.object_type.kind}, got a {obj.kind}"
             )
+        objective = check_objective(objective or self.objective)
+        mode = non_penetration or self.non_penetration
+        if mode not in MODES:
+            raise ScenarioError(f"non_penetration must be one of {list(MODES)}, got {mode!r}")
+        built = {"off": 0, "final": 1, "all": 2}
+        if built[mode] > built[self.planes]:
+            raise ScenarioError(
+                f"non_penetration {mode!r} needs planes this NLP was not built with "
+                f"(planes={self.planes!r}); build it with planes={mode!r}"
+            )
+        if self.S is not None:
+            n_z = self._check_n_z(self.n_z if n_z is None else n_z)
+        elif n_z is not None:
+            raise ScenarioError("n_z was given but this is the full-joint model")
         q0 = self.check_q0(q0)
-        p = np.concatenate([obj.params(), q0])
+        p = np.concatenate([obj.params(), q0, [1.0 if objective == "j1+j2" else 0.0]])
         stages = []
         if x0 is None:
             x0 = self.initial_guess(obj, q0)
-            if self._free is not None:
-                # Two stages, the same rule for every solve: the grasp without
-                # non-interpenetration (which converges reliably from a cold start),
-                # then with it, from that grasp and planes placed at its posture.  A
-                # cold start with the planes wanders (the planes of a reaching hand
-                # are far from those of the grasp) and fails on half the paper's rows.
-                first = self._free.solve(obj, q0)
-                x0[: len(first.x)] = first.x
-                for k, node in enumerate(self._sep_nodes):
-                    guess = self.separation.initial_guess(first.trajectory[node], obj)
-                    o = self._sep_offset + k * len(guess)
-                    x0[o : o + len(guess)] = guess
+            if mode != "off":
+                first = self.solve(obj, q0, n_z=n_z, objective=objective, non_penetration="off")
+                x0 = first.x.copy()
+                self._guess_planes(x0, obj, first.trajectory)
                 stages.append(first.summary())
+        lbx, ubx, lbg, ubg = self._bounds_for(n_z, objective, mode, x0)
+        solver = self.solver if mode == "off" else self._solver_planes
         t0 = time.perf_counter()
-        sol = self.solver(x0=x0, p=p, lbx=self._lbx, ubx=self._ubx, lbg=self._lbg, ubg=self._ubg)
+        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         wall = time.perf_counter() - t0 + sum(st["solve_time_s"] for st in stages)
-        stats = self.solver.stats()
+        stats = solver.stats()
         x = np.array(sol["x"]).ravel()
         J1, J2, pts, nrm = (np.array(v) for v in self._evaluate(x, p))
         J1, J2 = float(J1.item()), float(J2.item())
@@ -367,13 +461,13 @@ class GraspProblem:
         amps = np.vstack([x[oa : oa + self.n_a] for _, oa, _ in self._layout])
         wrist = np.vstack([x[ow : ow + 6] for ow, _, _ in self._layout])
         g = np.array(sol["g"]).ravel()
-        viol = np.maximum(self._lbg - g, 0) + np.maximum(g - self._ubg, 0)
+        viol = np.maximum(lbg - g, 0) + np.maximum(g - ubg, 0)
         xi = x[self._xi_offset : self._xi_offset + 2 * len(self.surfaces)].reshape(-1, 2)
-        J = J1 if self.objective == "j1" else J1 + J2
+        J = J1 if objective == "j1" else J1 + J2
         violation = float(viol.max()) if len(viol) else 0.0
         converged = (
             J1 <= J1_TOL
-            and (self.objective == "j1" or abs(J2) <= J2_TOL)
+            and (objective == "j1" or abs(J2) <= J2_TOL)
             and violation <= CONSTRAINT_TOL
         )
         status = stats.get("return_status", "unknown")
@@ -384,9 +478,9 @@ class GraspProblem:
             contacts=self.contact_names,
             contact_links=self.contact_links,
             model=self.model_kind,
-            n_z=self.n_z,
+            n_z=n_z,
             nodes=self.nodes,
-            objective=self.objective,
+            objective=objective,
             status=status,
             solver_success=bool(stats.get("success", False)),
             converged=bool(converged),
@@ -401,15 +495,15 @@ class GraspProblem:
             trajectory=traj,
             wrist_increments=wrist,
             joint_increments=amps if self.S is None else amps @ self.S.T,
-            synergy_amplitudes=None if self.S is None else amps,
+            synergy_amplitudes=None if self.S is None else amps[:, :n_z],
             contact_coordinates=xi,
             contact_points=pts.T,
             contact_normals=nrm.T,
             x=x,
             info={
                 "bounds": asdict(self.bounds),
-                "solver": self.options.ipopt(),
-                "non_penetration": self.non_penetration,
+                "solver": self.options.ipopt(planes=mode != "off"),
+                "non_penetration": mode,
                 "stages": stages,
             },
         )

@@ -258,12 +258,16 @@ class Solver:
         return self._synergies[key]
 
     def problem(self, sc: Scenario) -> GraspProblem:
+        """The NLP of the scenario's structure, built on first use.
+
+        n_z, the objective and whether the planes are on are solve-time choices,
+        so one NLP serves a whole synergy sweep of a grasp.
+        """
         hand = self.hand(sc)
         syn = self.synergies(sc, hand)
         obj = sc.make_object()
         key = (str(sc.hand), str(sc.spec), str(sc.synergy_file), type(obj), tuple(sc.contacts),
-               sc.n_z, sc.nodes, sc.objective, sc.non_penetration, repr(sc.bounds),
-               repr(sc.solver))  # fmt: skip
+               sc.model, sc.nodes, sc.non_penetration, repr(sc.bounds), repr(sc.solver))  # fmt: skip
         if key not in self._problems:
             self._problems[key] = GraspProblem(
                 hand, type(obj), sc.contacts, synergies=syn, n_z=sc.n_z, nodes=sc.nodes,
@@ -278,7 +282,9 @@ class Solver:
         hand = prob.hand
         obj = sc.make_object()
         q0 = sc.initial_configuration(hand, prob.synergies)
-        result = prob.solve(obj, q0, x0=x0)
+        result = prob.solve(
+            obj, q0, x0=x0, n_z=sc.n_z, objective=sc.objective, non_penetration=sc.non_penetration
+        )
         result.verification = verify_grasp(hand, result.q_final, obj, prob.contact_links)
         result.info["scenario"] = sc.to_dict()
         return result

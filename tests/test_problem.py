@@ -64,7 +64,7 @@ def test_trajectory_is_the_Fd_chain_within_limits_and_steps(solver, with_santell
             pin.integrate(hand.model, r.trajectory[n], v), r.trajectory[n + 1], atol=1e-9
         )
         np.testing.assert_allclose(
-            r.joint_increments[n], prob.S @ r.synergy_amplitudes[n], atol=1e-14
+            r.joint_increments[n], prob.S[:, : r.n_z] @ r.synergy_amplitudes[n], atol=1e-14
         )
         x = hand.joint_coordinates(r.trajectory[n + 1])
         assert np.all(x >= hand.lower - 1e-9) and np.all(x <= hand.upper + 1e-9)
