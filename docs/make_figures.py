@@ -1,0 +1,39 @@
+"""Make the grasp figures of the README and docs (PNG, no display needed).
+
+    python docs/make_figures.py        # writes docs/img/tripod.png, docs/img/prismatic.png
+
+The paper's Figures 3-5 show the synergy-actuated grasps with n_z = 15 and 5;
+these are the same grasps computed by pingrasp (J1 + J2, Santello's matrix from
+$PINGRASP_SYNERGIES or ../shared/data, else the hand's default basis), each
+with and without non-interpenetration.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from pingrasp.figures import grasp_figure
+from pingrasp.scenario import Scenario, Solver
+
+HERE = Path(__file__).resolve().parent
+SANTELLO = HERE.parents[1] / "shared" / "data" / "santello_synergies.csv"
+
+
+def main() -> None:
+    if "PINGRASP_SYNERGIES" not in os.environ and SANTELLO.is_file():
+        os.environ["PINGRASP_SYNERGIES"] = str(SANTELLO)
+    solver = Solver()
+    out = HERE / "img"
+    out.mkdir(exist_ok=True)
+    for grasp in ("tripod", "prismatic"):
+        sc = Scenario.load(grasp)
+        results = [solver.solve(sc.replace(n_z=n_z, objective="j1+j2")) for n_z in (15, 5)]
+        for r in results:
+            print(f"{grasp} n_z={r.n_z}: {r.status}, J1 = {r.J1:.2e} m^2, J2 = {r.J2:.2e}")
+        path = grasp_figure(results, out / f"{grasp}.png")
+        print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
