@@ -14,14 +14,17 @@ def hand():
     return Hand("hand")
 
 
-def test_distance_to_a_sphere_next_to_the_distal_phalanx(hand):
+def _straight_hand_surface(hand, role):
+    """The straight hand's q, a contact surface, and the surface primitive's world pose."""
     q = hand.configuration(np.zeros(hand.n_joints))
-    m = hand.model
-    d = m.createData()
-    pin.forwardKinematics(m, d, q)
-    pin.updateFramePlacements(m, d)
-    s = hand.surface("index")
-    M = d.oMf[s.frame_id] * pin.SE3(s.placement)
+    d = hand.model.createData()
+    pin.framesForwardKinematics(hand.model, d, q)
+    s = hand.surface(role)
+    return q, s, d.oMf[s.frame_id] * pin.SE3(s.placement)
+
+
+def test_distance_to_a_sphere_next_to_the_distal_phalanx(hand):
+    q, s, M = _straight_hand_surface(hand, "index")
     # a sphere 5 mm from the side of the index distal cylinder, at its middle
     side = M.rotation[:, 1]  # palmar side of the digit
     obj = Sphere(position=M.translation + side * (s.radius + 0.005 + 0.01), radius=0.01)
@@ -33,13 +36,7 @@ def test_distance_to_a_sphere_next_to_the_distal_phalanx(hand):
 
 
 def test_penetration_is_reported(hand):
-    q = hand.configuration(np.zeros(hand.n_joints))
-    m = hand.model
-    d = m.createData()
-    pin.forwardKinematics(m, d, q)
-    pin.updateFramePlacements(m, d)
-    s = hand.surface("middle")
-    M = d.oMf[s.frame_id] * pin.SE3(s.placement)
+    q, s, M = _straight_hand_surface(hand, "middle")
     obj = Sphere(position=M.translation + M.rotation[:, 1] * (s.radius + 0.01 - 0.002), radius=0.01)
     rep = verify_grasp(hand, q, obj, ["middle_distal"])
     assert rep["max_penetration"] == pytest.approx(0.002, abs=1e-6)
