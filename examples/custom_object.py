@@ -4,7 +4,8 @@
 
 The object's pose and dimensions are parameters of the NLP, not part of its structure, so
 one Solver builds the NLP once and re-solves it for every object of the same type.
-Without a synergy matrix ($PINGRASP_SYNERGIES unset) the full-joint model runs instead.
+Synergies: $PINGRASP_SYNERGIES (e.g. Santello's), else the hand's default basis
+(urdf/hand.synergies.csv).
 Units: metres.
 """
 
@@ -14,10 +15,10 @@ from pingrasp import Scenario, Solver
 from pingrasp.synergies import find_synergies
 
 base = Scenario.load("tripod")
-if find_synergies() is not None:
+if find_synergies(hand=base.hand) is not None:
     base = base.replace(n_z=5)
 else:
-    print("PINGRASP_SYNERGIES is not set (no synergy matrix): running the full-joint model")
+    print("no synergy matrix (PINGRASP_SYNERGIES unset, no default basis): full-joint model")
     base = base.replace(model="full")
 print(f"model: {base.model}, n_z = {base.n_z}")
 

@@ -20,10 +20,10 @@ urdf = Path(__file__).resolve().parents[1] / "urdf" / "paradigmatic.urdf"
 # start a hand elsewhere, give the wrist pose in the palm frame [m, rad], e.g. 1 cm nearer:
 #   scenario = scenario.replace(wrist_position=[0.03, -0.08, 0.09])
 scenario = Scenario.load("tripod").replace(hand=str(urdf))
-if find_synergies() is not None:
+if find_synergies(hand=scenario.hand) is not None:
     scenario = scenario.replace(n_z=5)
 else:
-    print("PINGRASP_SYNERGIES is not set (no synergy matrix): running the full-joint model")
+    print("no synergy matrix (PINGRASP_SYNERGIES unset, no default basis): full-joint model")
     scenario = scenario.replace(model="full")
 
 solver = Solver()

@@ -11,10 +11,10 @@ from pingrasp import Scenario, Solver
 from pingrasp.synergies import find_synergies
 
 scenario = Scenario.load("prismatic")  # built-in scenarios/prismatic.toml
-if find_synergies() is not None:
+if find_synergies(hand=scenario.hand) is not None:
     scenario = scenario.replace(n_z=15, objective="j1+j2")
 else:
-    print("PINGRASP_SYNERGIES is not set (no synergy matrix): running the full-joint model")
+    print("no synergy matrix (PINGRASP_SYNERGIES unset, no default basis): full-joint model")
     scenario = scenario.replace(model="full")
 
 result = Solver().solve(scenario)

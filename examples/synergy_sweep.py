@@ -2,9 +2,9 @@
 
     PINGRASP_SYNERGIES=/path/to/santello_synergies.csv python examples/synergy_sweep.py [N ...]
 
-Prints one table row per n_z (default 15 8 4 2 1), as in the paper's Table 2.  Each n_z
-is its own NLP (n_z is part of the structure); one Solver keeps the hand and matrix loaded.
-Without a synergy matrix ($PINGRASP_SYNERGIES unset) only the full-joint model runs.
+Prints one table row per n_z (default 15 8 4 2 1), as in the paper's Table 2.  One Solver
+builds one NLP for all of them (n_z only changes bounds) and one for the full model.
+Synergies: $PINGRASP_SYNERGIES (e.g. Santello's), else the hand's default basis.
 The whole sweep of the paper is `pingrasp sweep` (pingrasp.sweep.run_sweep).
 """
 
@@ -15,7 +15,7 @@ from pingrasp.synergies import find_synergies
 
 n_z_values = [int(a) for a in sys.argv[1:]] or [15, 8, 4, 2, 1]
 scenario = Scenario.load("tripod")
-if find_synergies() is None:
+if find_synergies(hand=scenario.hand) is None:
     print("PINGRASP_SYNERGIES is not set (no synergy matrix): full-joint model only")
     n_z_values = []
 

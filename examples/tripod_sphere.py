@@ -2,7 +2,8 @@
 
     PINGRASP_SYNERGIES=/path/to/santello_synergies.csv python examples/tripod_sphere.py [OUT.html]
 
-Without a synergy matrix ($PINGRASP_SYNERGIES unset) the full-joint model runs instead.
+Synergies: $PINGRASP_SYNERGIES (e.g. Santello's), else the hand's default basis
+(urdf/hand.synergies.csv).
 Writes an HTML scene (default: tripod_sphere.html next to this script) if pingrasp.viz is there.
 """
 
@@ -13,10 +14,10 @@ from pingrasp import Scenario, Solver
 from pingrasp.synergies import find_synergies
 
 scenario = Scenario.load("tripod")  # built-in scenarios/tripod.toml: a 6 cm sphere
-if find_synergies() is not None:
+if find_synergies(hand=scenario.hand) is not None:
     scenario = scenario.replace(n_z=5)
 else:
-    print("PINGRASP_SYNERGIES is not set (no synergy matrix): running the full-joint model")
+    print("no synergy matrix (PINGRASP_SYNERGIES unset, no default basis): full-joint model")
     scenario = scenario.replace(model="full")
 
 solver = Solver()

@@ -7,6 +7,7 @@ Subcommands (``pingrasp SUBCOMMAND --help`` for each)::
     pingrasp show RESULT         a saved result: summary, HTML scene, figure
     pingrasp check-hand URDF     what pingrasp reads from a hand, and its problems
     pingrasp analyse RESULT      force closure and epsilon quality of a saved grasp
+    pingrasp synergies derive    a hand's own synergy basis, from its own grasps
 
 Exit codes: 0 success (solve: converged); 1 solve ran but did not converge, or
 check-hand found problems; 2 user error (bad option, missing or malformed file,
@@ -100,8 +101,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="pingrasp",
         description="Human-like grasps by optimisation with postural synergies "
         "(URDF hands through Pinocchio, CasADi, IPOPT). Units: SI (m, rad, s).",
-        epilog="Synergy solves need a synergy matrix (Santello's, from SynGrasp): "
-        "--synergy-file FILE, the scenario's synergy_file, or $PINGRASP_SYNERGIES. "
+        epilog="Synergy solves need a synergy matrix: --synergy-file FILE, the scenario's "
+        "synergy_file, $PINGRASP_SYNERGIES (e.g. Santello's, from SynGrasp), or else the "
+        "hand's default basis (its spec's [synergies] default; pingrasp's hands ship one). "
         "Exit codes: 0 ok, 1 not converged / problems found, 2 user error.",
     )
     parser.add_argument("--version", action="version", version=f"pingrasp {__version__}")
@@ -116,12 +118,14 @@ def build_parser() -> argparse.ArgumentParser:
     _add_show(sub)
     _add_check_hand(sub)
     _add_analyse(sub)
+    _add_synergies(sub)
     return parser
 
 
 SYNERGY_FILE_HELP = (
     "synergy matrix (.csv joint,mean_rad,pc1..pcK; .npy; .npz; SynGrasp .mat or its folder); "
-    "default: the scenario's synergy_file, else $PINGRASP_SYNERGIES"
+    "default: the scenario's synergy_file, else $PINGRASP_SYNERGIES, else the hand's default "
+    "basis (its spec's [synergies] default)"
 )
 
 
@@ -162,6 +166,12 @@ def _add_solve(sub) -> None:
         help="J1 (contact closure, paper Eq. 4) or J1 + J2 (plus tangential contact, Eq. 5)",
     )
     p.add_argument("--nodes", type=_count, metavar="N", help="time nodes N of the reach (>= 1)")
+    p.add_argument(
+        "--non-penetration",
+        choices=("off", "final", "all"),
+        help="non-interpenetration of hand and object: off (the paper's problem), at the "
+        "final node, or at every node (default: the scenario's non_penetration)",
+    )
     p.add_argument("--hand", metavar="URDF", help="hand URDF, spec .toml or built-in name")
     p.add_argument("--spec", metavar="SPEC", help="hand spec .toml (default: beside the URDF)")
     p.add_argument("--synergy-file", metavar="FILE", help=SYNERGY_FILE_HELP)
@@ -260,6 +270,47 @@ def _add_check_hand(sub) -> None:
         "without one the mapping is not checked)",
     )
     p.set_defaults(func=cmd_check_hand)
+
+
+def _add_synergies(sub) -> None:
+    p = sub.add_parser(
+        "synergies",
+        help="synergy bases: derive a hand's own from its grasps",
+        description="Synergy bases of a hand. 'derive' solves the full-joint-model grasps "
+        "(J1 + J2, finger coordination) of a seeded grasp family and writes the principal "
+        "components of their postures (pingrasp.derive).",
+    )
+    ssub = p.add_subparsers(dest="synergies_command", metavar="ACTION", required=True)
+    d = ssub.add_parser(
+        "derive",
+        help="derive a hand's synergy basis from its own grasps",
+        description="Solve the grasps of a family (grasp types by contact roles of the hand's "
+        "spec; spheres, cylinders, boxes, capsules of everyday sizes placed in front of the "
+        "hand) with the full joint model, J1 + J2 and the spec's coordination; take the "
+        "principal components of the converged postures (mean + eigen-postures by decreasing "
+        "variance) and write them as FILE (.csv: joint, mean_rad, pc1..pcK, the hand's joints) "
+        "and FILE's .json sidecar (command, seed, family hash, versions, variance per "
+        "component, every grasp). The same command, seed and versions give identical files, "
+        'whatever --jobs. Name the file in the hand\'s spec ([synergies] default = "FILE") to '
+        "make it the hand's default basis.",
+        epilog="Exit codes: 0 basis written, 2 user error (bad hand or family, too few grasps "
+        "converged).",
+    )
+    d.add_argument("--hand", metavar="URDF", required=True, help="hand URDF, spec or built-in name")
+    d.add_argument("--spec", metavar="SPEC", help="hand spec .toml (default: beside the URDF)")
+    d.add_argument("--out", metavar="FILE", required=True, help="the basis to write (.csv)")
+    d.add_argument(
+        "--family",
+        metavar="FILE",
+        help="grasp family .toml (default: the built-in scenarios/derive/everyday.toml)",
+    )
+    d.add_argument(
+        "--seed", type=int, metavar="N", help="seed of the draws (default: the family's)"
+    )
+    d.add_argument(
+        "--jobs", type=_count, default=1, metavar="K", help="parallel solves (worker processes)"
+    )
+    d.set_defaults(func=cmd_synergies_derive)
 
 
 def _add_analyse(sub) -> None:
@@ -470,6 +521,13 @@ def format_summary(result, title: str | None = None) -> str:
 # -- solve -------------------------------------------------------------------------------------
 
 
+def _scenario_hand(sc):
+    """What names the scenario's hand for the default-basis lookup: its spec, else the hand."""
+    from .hand import HandSpec
+
+    return HandSpec.load(sc.spec) if sc.spec else sc.hand
+
+
 def cmd_solve(args) -> int:
     from .scenario import Scenario, Solver
     from .synergies import find_synergies
@@ -480,6 +538,7 @@ def cmd_solve(args) -> int:
     changes = dict(
         objective=args.objective,
         nodes=args.nodes,
+        non_penetration=args.non_penetration,
         hand=args.hand,
         spec=args.spec,
         synergy_file=None if synergy_file is None else str(synergy_file),
@@ -491,7 +550,10 @@ def cmd_solve(args) -> int:
     if args.hand and not args.spec:
         sc.spec = None  # the scenario's spec belongs to the scenario's hand
     sc = sc.replace(**changes)
-    if sc.model == "synergy" and find_synergies(None, sc.synergy_file) is None:
+    if (
+        sc.model == "synergy"
+        and find_synergies(None, sc.synergy_file, hand=_scenario_hand(sc)) is None
+    ):
         raise _missing_matrix(
             "or solve without synergies, with the full-joint model: "
             f"pingrasp solve {args.scenario} --full"
@@ -533,11 +595,30 @@ def cmd_sweep(args) -> int:
         raise UserError("nothing to sweep: --n-z without values and --no-full")
     synergy_file = _synergy_path(args.synergy_file)
     if n_z_values and any(
-        find_synergies(synergy_file, sc.synergy_file) is None for sc in scenarios
+        find_synergies(synergy_file, sc.synergy_file, hand=_scenario_hand(sc)) is None
+        for sc in scenarios
     ):
         raise _missing_matrix(
             "or sweep the full-joint model only: pingrasp sweep --n-z (with no values)"
         )
+    if n_z_values and synergy_file is None:
+        # the sweep finds explicit, scenario and environment matrices itself; the hands'
+        # default bases it is given, when the grasps agree on one
+        given = [find_synergies(None, sc.synergy_file) for sc in scenarios]
+        if all(g is None for g in given):
+            found = {find_synergies(None, None, hand=_scenario_hand(sc)) for sc in scenarios}
+            if len(found) > 1:
+                raise UserError(
+                    "the grasps' hands have different default synergy bases "
+                    f"({', '.join(sorted(map(str, found)))}): sweep them one hand at a time, "
+                    "or give --synergy-file"
+                )
+            synergy_file = found.pop()
+        elif any(g is None for g in given):
+            raise UserError(
+                "some grasps name a synergy file and others rely on their hand's default "
+                "basis: give --synergy-file"
+            )
     mod = _module("sweep", "pingrasp sweep")
     out = Path(args.out)
     t0 = time.perf_counter()
@@ -570,6 +651,74 @@ def cmd_sweep(args) -> int:
     return EXIT_FAILED if failed else EXIT_OK
 
 
+# -- synergies derive --------------------------------------------------------------------------
+
+
+def _derive_command(args, seed: int) -> str:
+    """The command as recorded in the basis (no --jobs: the files do not depend on it)."""
+    parts = ["pingrasp", "synergies", "derive", "--hand", str(args.hand)]
+    if args.spec:
+        parts += ["--spec", str(args.spec)]
+    parts += ["--out", str(args.out)]
+    if args.family:
+        parts += ["--family", str(args.family)]
+    parts += ["--seed", str(seed)]
+    return " ".join(parts)
+
+
+def cmd_synergies_derive(args) -> int:
+    from .derive import Family, derive_synergies, write_basis
+    from .hand import Hand
+
+    if Path(args.out).suffix.lower() != ".csv":
+        raise UserError(f"--out {args.out}: a derived basis is written as a .csv file")
+    hand = Hand(args.hand, args.spec)
+    family = Family.load(args.family)
+    seed = family.seed if args.seed is None else args.seed
+    n = family.n_grasps
+    tty = sys.stderr.isatty()
+    t0 = time.perf_counter()
+
+    def progress(done: int, total: int, outcome: dict) -> None:
+        if not tty:
+            return
+        width = 24
+        fill = int(width * done / max(total, 1))
+        verdict = "converged" if outcome.get("converged") else outcome.get("status", "?")
+        el = int(time.perf_counter() - t0)
+        text = (
+            f"[{'#' * fill}{'.' * (width - fill)}] {done}/{total} {el // 60}:{el % 60:02d}  "
+            f"#{outcome['index']} {outcome['grasp']}: {verdict}"
+        )
+        sys.stderr.write("\r" + text[:99].ljust(99))
+        sys.stderr.flush()
+
+    print(
+        f"deriving the synergy basis of '{hand.name}' from family '{family.name}' "
+        f"(up to {n} grasps, seed {seed}, {args.jobs} job(s))"
+    )
+    basis, report = derive_synergies(hand, family, seed=seed, jobs=args.jobs, progress=progress)
+    if tty:
+        sys.stderr.write("\n")
+    for name, c in report.counts().items():
+        print(f"  {name:<12} {c['converged']:3d} of {c['planned']:3d} grasps converged")
+    for s in report.skipped:
+        print(
+            f"  {s['grasp']:<12} skipped: the spec has no role(s) {', '.join(s['missing_roles'])}"
+        )
+    print(
+        f"  {report.converged} of {len(report.planned)} converged; "
+        f"{basis.n_components} components (rank of the postures, {hand.n_joints} joints)"
+    )
+    cum = report.pca["cumulative"]
+    shown = ", ".join(f"{k + 1}: {100 * c:.1f}%" for k, c in enumerate(cum[:6]))
+    print(f"  cumulative variance explained by the first k components: {shown}")
+    csv_path, side = write_basis(hand, basis, report, args.out, _derive_command(args, seed))
+    print(f"wrote {csv_path} (basis) and {side} (provenance)")
+    print(f"time {report.wall_time_s:.1f} s")
+    return EXIT_OK
+
+
 # -- show --------------------------------------------------------------------------------------
 
 
@@ -590,73 +739,52 @@ def cmd_show(args) -> int:
 
 
 def cmd_analyse(args) -> int:
-    from .objects import make_object
-    from .quality import MAX_MINKOWSKI_POINTS, analyse_grasp
+    from .sweep import analyse_result
 
     result = _load_result(args.result)
     if result.contact_points is None or result.contact_normals is None:
         raise UserError(f"{args.result}: the result holds no contact points or normals")
-    obj = make_object(result.object)
-    points = np.asarray(result.contact_points, dtype=float)
     # quality.py wants normals INTO the object (the direction a finger pushes).  The result
     # stores each finger surface's OUTWARD normal at its contact point: pointing away from
     # the finger, that is into the object (J2 = 0 when it points at the centre), so it is
-    # used as it is.  (Flipping every normal would not change the metrics: W -> -W.)
-    finger = np.asarray(result.contact_normals, dtype=float)
-    surface = object_normals(obj, points)
-    cos = np.sum(surface * finger, axis=1) / np.linalg.norm(finger, axis=1)
-    worst = float(np.degrees(np.arccos(np.clip(cos.min(), -1.0, 1.0))))
-    normals = finger if args.normals == "finger" else surface
-    nc = len(points)
-    k = 1 if args.mu == 0 else args.edges
-    n_sum = (k + 1) ** nc
-    linf = not args.no_linf and n_sum <= MAX_MINKOWSKI_POINTS
-    q = analyse_grasp(
-        points,
-        normals,
-        obj.position,
-        obj.characteristic_length,
-        mu=args.mu,
-        m=args.edges,
-        compute_linf=linf,
+    # used as it is (pingrasp.sweep.analyse_result, shared with the sweep's tables).
+    a = analyse_result(
+        result, mu=args.mu, m=args.edges, normals=args.normals, compute_linf=not args.no_linf
     )
     names = ", ".join(result.contacts)
-    print(f"{args.result}: {nc} contacts ({names}) on a {obj.describe()}")
+    print(f"{args.result}: {a['n_contacts']} contacts ({names}) on a {a['object']}")
     print(
-        f"  friction mu = {q.mu:g}, {q.n_edges} cone edges; torques about the object centre "
-        f"divided by L = {q.char_length:g} m ({obj.dim_names[0]})"
+        f"  friction mu = {a['mu']:g}, {a['n_edges']} cone edges; torques about the object "
+        f"centre divided by L = {a['char_length']:g} m ({a['char_length_name']})"
     )
     which = "the fingers' normals" if args.normals == "finger" else "the object's normals"
+    worst = a["normal_angle_max_deg"]
     print(f"  normals          {which}; finger vs object normals differ by up to {worst:.1f} deg")
-    print(f"  force closure    {'yes' if q.force_closure else 'no'}")
-    print(f"  epsilon L1       {q.epsilon_l1:.4g} (signed margin {q.epsilon_l1_signed:.3g})")
+    print(f"  force closure    {'yes' if a['force_closure'] else 'no'}")
+    print(f"  epsilon L1       {a['epsilon_l1']:.4g} (signed margin {a['epsilon_l1_signed']:.3g})")
+    linf = a["linf_computed"]
     if linf:
         print(
-            f"  epsilon Linf     {q.epsilon_linf:.4g} (signed margin {q.epsilon_linf_signed:.3g})"
+            f"  epsilon Linf     {a['epsilon_linf']:.4g} "
+            f"(signed margin {a['epsilon_linf_signed']:.3g})"
         )
     else:
-        why = "--no-linf" if args.no_linf else f"{n_sum} Minkowski points > {MAX_MINKOWSKI_POINTS}"
+        why = "--no-linf" if args.no_linf else a["linf_skipped"]
         print(f"  epsilon Linf     not computed ({why})")
-    print(f"  GWS volume L1    {q.gws_volume_l1:.4g} N^6")
+    print(f"  GWS volume L1    {a['gws_volume_l1']:.4g} N^6")
     if linf:
-        print(f"  GWS volume Linf  {q.gws_volume_linf:.4g} N^6")
+        print(f"  GWS volume Linf  {a['gws_volume_linf']:.4g} N^6")
     return EXIT_OK
 
 
 def object_normals(obj, points: np.ndarray) -> np.ndarray:
     """Unit normals of the object's surface at ``points``, pointing into the object.
 
-    Minus the direction d of J2 (paper Eq. (5)): from the centre (a cylinder: its axis)
-    to the point, as :meth:`GraspObject.centre_direction` defines it.
+    See :func:`pingrasp.sweep.object_normals` (the one implementation).
     """
-    import casadi as ca
+    from .sweep import object_normals as normals
 
-    P = ca.DM(obj.params())
-    out = []
-    for x in points:
-        d = -np.array(obj.centre_direction(ca.DM(x), P), dtype=float).ravel()
-        out.append(d / np.linalg.norm(d))
-    return np.array(out).reshape(-1, 3)
+    return normals(obj, points)
 
 
 # -- check-hand --------------------------------------------------------------------------------
@@ -766,7 +894,13 @@ def _rad(x: float) -> str:
 
 
 def cmd_check_hand(args) -> int:
-    from .synergies import find_synergies, map_onto_hand, read_synergies
+    from .synergies import (
+        default_synergy_path,
+        find_synergies,
+        is_hand_basis,
+        map_onto_hand,
+        read_synergies,
+    )
 
     hand, problems = _load_hand_checked(args.urdf, args.spec)
     m, spec = hand.model, hand.spec
@@ -808,15 +942,16 @@ def cmd_check_hand(args) -> int:
             "the spec defines no contact roles ([contacts]): scenarios must name links directly"
         )
 
-    not_in_map = [n for n in hand.joint_names if n not in spec.synergy_map]
-    if not_in_map:
-        problems.append(
-            f"{len(not_in_map)} joint(s) not in the spec's [synergy_map] (the synergies never "
-            f"move them): {_listing(not_in_map, 8)}"
-        )
-
     print("\nsynergy mapping:")
+    own = False  # the basis checked is the hand's own (rows = its joints: no map needed)
     path = _synergy_path(args.synergy_file) if args.synergy_file else find_synergies()
+    origin = ""
+    if path is None:
+        try:
+            path = default_synergy_path(spec)
+            origin = " (the hand's default basis, [synergies] default)"
+        except PingraspError as exc:
+            problems.append(f"default synergy basis: {exc}")
     if path is None:
         print(
             "  no synergy matrix (give --synergy-file FILE or set PINGRASP_SYNERGIES): "
@@ -824,7 +959,11 @@ def cmd_check_hand(args) -> int:
         )
     else:
         basis = read_synergies(path)
-        print(f"  matrix {basis.source}: {basis.n_joints} joints x {basis.n_components} components")
+        print(
+            f"  matrix {basis.source}{origin}: {basis.n_joints} joints x "
+            f"{basis.n_components} components"
+        )
+        own = is_hand_basis(basis, hand)
         try:
             mapped = map_onto_hand(basis, hand)
         except PingraspError as exc:
@@ -832,6 +971,13 @@ def cmd_check_hand(args) -> int:
             mapped = None
         if mapped is not None:
             _print_mapping(hand, mapped, problems)
+
+    not_in_map = [n for n in hand.joint_names if n not in spec.synergy_map]
+    if not_in_map and not own:
+        problems.append(
+            f"{len(not_in_map)} joint(s) not in the spec's [synergy_map] (the synergies never "
+            f"move them): {_listing(not_in_map, 8)}"
+        )
 
     _print_coordination(hand, problems)
 
@@ -854,7 +1000,10 @@ def cmd_check_hand(args) -> int:
 
 
 def _print_mapping(hand, mapped, problems: list[str]) -> None:
+    from .synergies import is_hand_basis
+
     spec, lower, upper = hand.spec, hand.lower, hand.upper
+    own = mapped.basis is not None and is_hand_basis(mapped.basis, hand)
     n_rows = mapped.basis.n_joints if mapped.basis is not None else 0
     used = n_rows - len(mapped.dropped)
     print(f"  {used} of {n_rows} matrix rows read by the hand; mean posture [rad] vs limits:")
@@ -865,6 +1014,8 @@ def _print_mapping(hand, mapped, problems: list[str]) -> None:
         inside = lower[k] - 1e-12 <= mean <= upper[k] + 1e-12
         if name in mapped.unmapped:
             src = "(unmapped: rest posture)"
+        elif own:
+            src = "<- the same joint (own basis)"
         else:
             sign = "-" if link.sign < 0 else ""
             off = f" {link.offset:+.3f}" if link.offset else ""
@@ -883,6 +1034,8 @@ def _print_mapping(hand, mapped, problems: list[str]) -> None:
     print(f"  unmapped hand joints (zero rows): {_listing(mapped.unmapped, 8)}")
     rows = set(mapped.basis.joint_names) if mapped.basis is not None else set()
     missing = [n for n, link in spec.synergy_map.items() if link.synergy not in rows]
+    if own:  # the [synergy_map] is for matrices of other hands
+        missing = []
     for n in missing:
         problems.append(
             f"[synergy_map] {n} reads {spec.synergy_map[n].synergy!r}, which the matrix "

@@ -11,7 +11,8 @@ A scenario file, e.g. ``scenarios/tripod.toml``::
     n_z = 15
     nodes = 10
     non_penetration = "final"     # "off" (the paper's problem), "final" node, or "all" nodes
-    # synergy_file = "path/to/santello_synergies.csv"   (else $PINGRASP_SYNERGIES)
+    # synergy_file = "path/to/santello_synergies.csv"   (else $PINGRASP_SYNERGIES, else
+    #                                 the hand's default basis, its spec's [synergies] default)
 
     [object]
     type = "sphere"
@@ -201,7 +202,7 @@ class Scenario:
 
         if self.model == "full":
             return None
-        return map_onto_hand(load_synergies(scenario_value=self.synergy_file), hand)
+        return map_onto_hand(load_synergies(scenario_value=self.synergy_file, hand=hand), hand)
 
     def initial_configuration(self, hand: Hand, synergies=None) -> np.ndarray:
         """q_0: the wrist placed as the scenario says, fingers in the mean (or rest) posture."""
@@ -249,10 +250,22 @@ class Solver:
             self._hands[key] = sc.load_hand()
         return self._hands[key]
 
+    @staticmethod
+    def _synergy_source(sc: Scenario, hand: Hand) -> str:
+        """The file a synergy scenario will read, resolved now (the environment may change)."""
+        from .synergies import find_synergies
+
+        if sc.model == "full":
+            return ""
+        try:
+            return str(find_synergies(None, sc.synergy_file, hand=hand))
+        except PingraspError:
+            return str(sc.synergy_file)  # load_synergies raises the clear error below
+
     def synergies(self, sc: Scenario, hand: Hand):
         if sc.model == "full":
             return None
-        key = (str(sc.hand), str(sc.spec), str(sc.synergy_file))
+        key = (str(sc.hand), str(sc.spec), self._synergy_source(sc, hand))
         if key not in self._synergies:
             self._synergies[key] = sc.load_synergies(hand)
         return self._synergies[key]
@@ -266,8 +279,9 @@ class Solver:
         hand = self.hand(sc)
         syn = self.synergies(sc, hand)
         obj = sc.make_object()
-        key = (str(sc.hand), str(sc.spec), str(sc.synergy_file), type(obj), tuple(sc.contacts),
-               sc.model, sc.nodes, sc.non_penetration, repr(sc.bounds), repr(sc.solver))  # fmt: skip
+        key = (str(sc.hand), str(sc.spec), self._synergy_source(sc, hand), type(obj),
+               tuple(sc.contacts), sc.model, sc.nodes, sc.non_penetration, repr(sc.bounds),
+               repr(sc.solver))  # fmt: skip
         if key not in self._problems:
             self._problems[key] = GraspProblem(
                 hand, type(obj), sc.contacts, synergies=syn, n_z=sc.n_z, nodes=sc.nodes,

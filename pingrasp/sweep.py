@@ -10,18 +10,33 @@ Rows
     the same folder, then ``os.replace``), as
     ``out_dir/rows/<grasp>__<model>__nz<k|full>__<objective>.json``: the
     result's summary (status, converged, iterations, solve time, J, J1, J2, coal
-    gap and penetration), the scenario's settings, coal's verification and a
-    ``settings_hash``.  With ``save_results`` (default) the full
-    :class:`~pingrasp.result.GraspResult` is saved first as
-    ``out_dir/results/<stem>.json/.npz``, so figures can be made later.
+    gap and penetration), the grasp analysis (:func:`analyse_result`: force
+    closure, epsilon L1 and L-infinity, GWS volumes), the scenario's settings,
+    coal's verification and a ``settings_hash``.  With ``save_results``
+    (default) the full :class:`~pingrasp.result.GraspResult` (its ``quality``
+    filled in) is saved first as ``<results_dir>/<stem>.json/.npz``
+    (``results_dir`` defaults to ``out_dir/results``), so figures can be made
+    later.
+
+Grasp analysis
+    Every row's result is analysed by :func:`analyse_result` with one setting
+    for the whole sweep (:data:`QUALITY`): Coulomb friction mu = 0.5, friction
+    cones linearised by 8 edges, torques about the object's centre divided by
+    its characteristic length L (:attr:`GraspObject.characteristic_length`:
+    the radius of a sphere, cylinder or capsule, half the diagonal of a box),
+    normals as the result stores them (the finger surfaces' outward normals,
+    which at a closed contact point into the object: :mod:`pingrasp.quality`'s
+    convention).  Rows that did not converge are analysed too (their contact
+    points need not lie on the object: read those numbers with that in mind).
 
 Resuming
     A row whose file exists, parses, and carries the same ``settings_hash`` is
     not solved again: an interrupted sweep resumes where it stopped.  The hash
-    covers the scenario dict (:meth:`Scenario.to_dict`), the increment bounds,
-    the IPOPT options, the content of the hand's URDF and spec, the content of
-    the synergy matrix (not its path) and this module's :data:`ROW_FORMAT`; any
-    change re-solves the row.  Rows that *raised* (status ``"error"``) are not
+    covers the scenario dict (:meth:`Scenario.to_dict`, with its
+    ``non_penetration``), the increment bounds, the IPOPT options, the content
+    of the hand's URDF and spec, the content of the synergy matrix (not its
+    path), the grasp-analysis settings and this module's :data:`ROW_FORMAT`;
+    any change re-solves the row.  Rows that *raised* (status ``"error"``) are not
     results and are retried on the next run; rows that IPOPT failed to solve are
     results and are kept.  ``force=True`` re-solves everything.
 
@@ -48,8 +63,9 @@ Parallel runs
 Tables and plot
     :func:`make_tables` writes per grasp ``<grasp>.md`` / ``<grasp>.csv`` in the
     paper's layout (``n_z | J1+J2 | J1 | J2 | only J1``, then status, verdict,
-    iterations, time, coal gap and penetration for each objective; the full
-    model last) and ``summary.json``.  :func:`objectives_plot` draws the
+    iterations, time, coal gap, penetration, force closure, epsilon L1 and
+    L-infinity and GWS volume for each objective; the full model last) and
+    ``summary.json``.  :func:`objectives_plot` draws the
     objectives against ``n_z`` with the paper's values (:data:`PAPER_TABLES`).
 
 Units: J1 [m^2], J2 [-] (J1 + J2 is summed as in the paper), times [s],
@@ -80,8 +96,10 @@ from .problem import J1_TOL, J2_TOL
 from .result import atomic_write_text
 from .scenario import Scenario, Solver
 
-ROW_FORMAT = "pingrasp-sweep-row/1"
+ROW_FORMAT = "pingrasp-sweep-row/2"  # /2: rows carry the grasp analysis
 OBJECTIVES = ("j1+j2", "j1")
+#: The grasp analysis of every row: friction coefficient, cone edges, which normals.
+QUALITY = {"mu": 0.5, "edges": 8, "normals": "finger"}
 FLOOR = 1e-30  # plot floor for values <= 0 (log scale)
 
 # -- the paper's values ---------------------------------------------------------------------
@@ -146,6 +164,113 @@ def paper_converged(grasp: str, n_z: int, objective: str) -> bool | None:
     return j1 <= J1_TOL and abs(j2) <= J2_TOL
 
 
+# -- grasp analysis -------------------------------------------------------------------------
+
+
+def characteristic_length_name(obj) -> str:
+    """What :attr:`GraspObject.characteristic_length` is for this object, in words."""
+    if obj.kind == "box":
+        return "half the box's diagonal"
+    return f"the {obj.kind}'s {obj.dim_names[0]}"
+
+
+def object_normals(obj, points: np.ndarray) -> np.ndarray:
+    """Unit normals of the object's surface at ``points``, pointing into the object.
+
+    Minus the direction d of J2 (paper Eq. (5)): from the centre (a cylinder: its axis)
+    to the point, as :meth:`GraspObject.centre_direction` defines it.
+    """
+    import casadi as ca
+
+    P = ca.DM(obj.params())
+    out = []
+    for x in np.asarray(points, dtype=float).reshape(-1, 3):
+        d = -np.array(obj.centre_direction(ca.DM(x), P), dtype=float).ravel()
+        out.append(d / np.linalg.norm(d))
+    return np.array(out).reshape(-1, 3)
+
+
+def analyse_result(
+    result,
+    *,
+    mu: float = QUALITY["mu"],
+    m: int = QUALITY["edges"],
+    normals: str = QUALITY["normals"],
+    compute_linf: bool = True,
+) -> dict:
+    """Force closure, epsilon (L1, L-infinity) and GWS volumes of a result's grasp.
+
+    The one place where a :class:`~pingrasp.result.GraspResult` meets
+    :func:`pingrasp.quality.analyse_grasp` (the sweep and ``pingrasp analyse`` use it).
+    Contacts: the result's contact points; ``normals="finger"`` (default) takes the
+    result's ``contact_normals`` as they are: each finger surface's OUTWARD normal,
+    which at a closed contact points into the object, as quality.py wants
+    (``"object"``: the object surface's inward normals at the points instead; they
+    agree when J2 = 0).  Torques about the object's centre divided by its
+    characteristic length L [m].  The L-infinity hull is skipped (NaN fields) when
+    ``compute_linf`` is False or its Minkowski sum would be too large.
+
+    Returns :meth:`GraspQuality.to_dict` plus ``normals``, ``char_length_name``,
+    ``object`` (a description), ``normal_angle_max_deg`` (largest angle between the
+    finger's and the object's normal over the contacts), ``linf_computed`` and
+    ``linf_skipped`` (why not, or None).  Raises ValueError when the result holds no
+    contacts or on invalid settings.
+    """
+    from .objects import make_object
+    from .quality import MAX_MINKOWSKI_POINTS, analyse_grasp
+
+    if normals not in ("finger", "object"):
+        raise ValueError(f"normals must be 'finger' or 'object', got {normals!r}")
+    if result.contact_points is None or result.contact_normals is None:
+        raise ValueError("the result holds no contact points or normals")
+    obj = make_object(result.object)
+    points = np.asarray(result.contact_points, dtype=float).reshape(-1, 3)
+    finger = np.asarray(result.contact_normals, dtype=float).reshape(-1, 3)
+    surface = object_normals(obj, points)
+    cos = np.sum(surface * finger, axis=1) / np.linalg.norm(finger, axis=1)
+    worst = float(np.degrees(np.arccos(np.clip(cos.min(), -1.0, 1.0))))
+    nc = len(points)
+    k = 1 if mu == 0 else m
+    n_sum = (k + 1) ** nc
+    skipped = None
+    if not compute_linf:
+        skipped = "not asked"
+    elif n_sum > MAX_MINKOWSKI_POINTS:
+        skipped = f"{n_sum} Minkowski points > {MAX_MINKOWSKI_POINTS}"
+    q = analyse_grasp(
+        points,
+        finger if normals == "finger" else surface,
+        obj.position,
+        obj.characteristic_length,
+        mu=mu,
+        m=m,
+        compute_linf=skipped is None,
+    )
+    out = q.to_dict()
+    out.update(
+        normals=normals,
+        char_length_name=characteristic_length_name(obj),
+        object=obj.describe(),
+        normal_angle_max_deg=worst,
+        linf_computed=skipped is None,
+        linf_skipped=skipped,
+    )
+    return out
+
+
+QUALITY_FIELDS = ("force_closure", "epsilon_l1", "epsilon_linf", "gws_volume_l1")
+
+
+def _quality_columns(result) -> dict:
+    """The row's grasp analysis: ``quality`` (all of it) and the table's fields at top level."""
+    try:
+        q = analyse_result(result, mu=QUALITY["mu"], m=QUALITY["edges"], normals=QUALITY["normals"])
+    except ValueError as exc:  # e.g. no contacts: the row says so, the sweep goes on
+        return {"quality": {"error": str(exc)}, **{f: None for f in QUALITY_FIELDS}}
+    result.quality = q
+    return {"quality": q, **{f: q[f] for f in QUALITY_FIELDS}}
+
+
 # -- rows -----------------------------------------------------------------------------------
 
 
@@ -187,6 +312,7 @@ def scenario_settings(sc: Scenario) -> dict:
         "other": _other_fields(sc),
         "synergy_sha256": None,
         "synergy_file": None,
+        "quality": dict(QUALITY),
         "row_format": ROW_FORMAT,
     }
     if sc.model == "synergy":
@@ -336,6 +462,8 @@ def failed_row(task: dict, error: str, tb: str | None = None) -> dict:
         J2=None,
         contact_gap_m=None,
         max_penetration_m=None,
+        quality={},
+        **{f: None for f in QUALITY_FIELDS},
         verification={},
         versions=versions(),
         finished=_now(),
@@ -352,20 +480,23 @@ def _solve_task(task: dict, solver: Solver) -> dict:
         result = solver.solve(task["scenario"])
         row = _base_row(task)
         row.update(result.summary())
+        row.update(_quality_columns(result))
         row.update(
             error=None,
             solver_success=result.solver_success,
             constraint_violation=result.constraint_violation,
             build_time_s=result.build_time,
             row_time_s=time.perf_counter() - t0,
+            stages=result.info.get("stages", []),
             verification=result.verification,
             versions=versions(),
             finished=_now(),
             pid=os.getpid(),
         )
         if task["save_results"]:
-            result.save(out_dir / "results" / task["stem"])
-            row["result"] = f"results/{task['stem']}"
+            stem = Path(task["results_dir"]) / task["stem"]
+            result.save(stem)
+            row["result"] = os.path.relpath(stem, out_dir)
     except Exception as exc:  # noqa: BLE001 - a row's failure is recorded, never fatal
         row = failed_row(task, f"{type(exc).__name__}: {exc}", traceback.format_exc())
     write_row(out_dir / "rows" / f"{task['stem']}.json", row)
@@ -451,6 +582,7 @@ def run_sweep(
     progress: bool = True,
     overrides: dict | None = None,
     save_results: bool = True,
+    results_dir: str | Path | None = None,
     force: bool = False,
 ) -> list[dict]:
     """Solve every grasp x n_z x objective (+ the full model), writing one row file per solve.
@@ -458,12 +590,15 @@ def run_sweep(
     ``grasps``: built-in scenario names or scenario files; ``overrides``: scenario
     settings applied to every row (``Scenario.replace``; not model, n_z or
     objective); ``synergy_file``: the synergy matrix (else the scenario's value or
-    $PINGRASP_SYNERGIES).  Returns the rows (dicts, as in the row files) in sweep
-    order; rows found on disk with the same settings are returned as they are
-    (with ``"resumed": True``) and not solved.  See the module docstring.
+    $PINGRASP_SYNERGIES); ``results_dir``: where the full results go with
+    ``save_results`` (default ``out_dir/results``; e.g. a git-ignored folder, to keep
+    the bulky NPZ files out of a committed ``out_dir``).  Returns the rows (dicts, as
+    in the row files) in sweep order; rows found on disk with the same settings are
+    returned as they are (with ``"resumed": True``) and not solved.  See the module docstring.
     """
     out_dir = Path(out_dir)
     (out_dir / "rows").mkdir(parents=True, exist_ok=True)
+    results_dir = out_dir / "results" if results_dir is None else Path(results_dir)
     overrides = dict(overrides or {})
     bad = {"model", "n_z", "objective"} & set(overrides)
     if bad:
@@ -499,6 +634,7 @@ def run_sweep(
                 "stem": row_stem(base.name, sc.model, sc.n_z, sc.objective),
                 "scenario": sc, "settings": settings, "hash": settings_hash(settings),
                 "out_dir": str(out_dir), "save_results": bool(save_results), "code": code,
+                "results_dir": str(results_dir),
             })  # fmt: skip
     stems = [t["stem"] for t in tasks]
     if len(set(stems)) != len(stems):
@@ -509,7 +645,7 @@ def run_sweep(
     for t in tasks:
         old = None if force else read_row(out_dir / "rows" / f"{t['stem']}.json")
         if old is not None and old.get("settings_hash") == t["hash"] and old["status"] != "error":
-            if not save_results or _result_saved(out_dir, t["stem"]):
+            if not save_results or _result_saved(results_dir, t["stem"]):
                 old["resumed"] = True
                 rows[t["stem"]] = old
                 continue
@@ -533,8 +669,8 @@ def run_sweep(
     return [rows[s] for s in stems]
 
 
-def _result_saved(out_dir: Path, stem: str) -> bool:
-    base = out_dir / "results" / stem
+def _result_saved(results_dir: Path, stem: str) -> bool:
+    base = Path(results_dir) / stem
     return base.with_suffix(".json").is_file() and base.with_suffix(".npz").is_file()
 
 
@@ -600,6 +736,10 @@ DETAIL_FIELDS = (
     ("solve time [s]", "solve_time_s"),
     ("coal contact gap [m]", "contact_gap_m"),
     ("max penetration [m]", "max_penetration_m"),
+    ("force closure", "force_closure"),
+    ("epsilon L1 [-]", "epsilon_l1"),
+    ("epsilon Linf [-]", "epsilon_linf"),
+    ("GWS volume L1 [N^6]", "gws_volume_l1"),
 )
 OBJECTIVE_LABELS = {"j1+j2": "J1+J2", "j1": "only J1"}
 
@@ -632,13 +772,16 @@ def _cell(row: dict | None, field: str, for_csv: bool = False) -> str:
         return "yes" if v else "no"
     if v is None:
         return "n/a"
+    if field == "force_closure":
+        return "yes" if v else "no"
     if field == "iterations":
         return str(int(v))
     if for_csv:
         return repr(float(v))
     if field == "solve_time_s":
         return f"{v:.2f}"
-    if field in ("contact_gap_m", "max_penetration_m"):
+    if field in ("contact_gap_m", "max_penetration_m", "epsilon_l1", "epsilon_linf",
+                 "gws_volume_l1"):  # fmt: skip
         return "0" if v == 0 else _sci(v)
     return _sci(v)
 
@@ -683,14 +826,37 @@ TABLE_NOTE = (
     f"converged = pingrasp's verdict: J1 <= {J1_TOL:g} m^2 and, for J1+J2, "
     f"|J2| <= {J2_TOL:g} (not IPOPT's status). coal contact gap = the largest separation "
     "of a contact link from the object, max penetration = the deepest penetration of any "
-    "hand link (coal, independent of the NLP). 'full' = the full joint model (no synergies)."
+    "hand link (coal, independent of the NLP). Grasp analysis (pingrasp.sweep.analyse_result) "
+    "of every row's final contacts: hard point contacts with Coulomb friction, force closure "
+    "= the origin strictly inside the grasp wrench space, epsilon = Ferrari-Canny quality "
+    "(radius of the largest origin-centred ball in the GWS per 1 N of total (L1) or "
+    "per-contact (Linf) normal force; 0 without force closure), GWS volume of the L1 space "
+    "(wrenches in N, torques divided by L); rows that did not converge are analysed as they "
+    "ended. 'full' = the full joint model (no synergies)."
 )
+
+
+def analysis_line(rows: list[dict], grasp: str) -> str:
+    """The grasp-analysis settings of a grasp's table (friction, cone edges, torque scaling)."""
+    q = next(
+        (r["quality"] for r in rows if r["grasp"] == grasp and (r.get("quality") or {}).get("mu")
+         is not None), None,
+    )  # fmt: skip
+    if q is None:
+        return ""
+    return (
+        f"Grasp analysis: mu = {q['mu']:g}, {q['n_edges']} friction-cone edges, torques about "
+        f"the object's centre divided by L = {q['char_length']:g} m ({q['char_length_name']}), "
+        f"{q['normals']} normals."
+    )
 
 
 def grasp_markdown(rows: list[dict], grasp: str, heading: str = "#") -> str:
     paper = PAPER_TABLE_NAMES.get(grasp)
     title = f"{heading} {grasp}" + (f" (paper's {paper})" if paper else "")
-    return f"{title}\n\n{markdown_table(rows, grasp)}\n\n{TABLE_NOTE}\n"
+    line = analysis_line(rows, grasp)
+    line = f"{line}\n\n" if line else ""
+    return f"{title}\n\n{line}{markdown_table(rows, grasp)}\n\n{TABLE_NOTE}\n"
 
 
 def _grasps(rows: list[dict]) -> list[str]:
@@ -699,6 +865,31 @@ def _grasps(rows: list[dict]) -> list[str]:
         if r["grasp"] not in seen:
             seen.append(r["grasp"])
     return seen
+
+
+def quality_summary(rows: list[dict]) -> dict:
+    """Per grasp and objective: force-closure counts and epsilon ranges (all / converged rows)."""
+    out: dict = {}
+    for g in _grasps(rows):
+        for o in OBJECTIVES:
+            sel = [r for r in rows if r["grasp"] == g and r["objective"] == o
+                   and r.get("force_closure") is not None]  # fmt: skip
+            if not sel:
+                continue
+            conv = [r for r in sel if r.get("converged")]
+            entry = {
+                "rows": len(sel),
+                "force_closure": sum(bool(r["force_closure"]) for r in sel),
+                "converged": len(conv),
+                "force_closure_converged": sum(bool(r["force_closure"]) for r in conv),
+                "no_force_closure_converged": sorted(r["key"] for r in conv
+                                                     if not r["force_closure"]),
+            }  # fmt: skip
+            for f in ("epsilon_l1", "epsilon_linf", "gws_volume_l1"):
+                vals = [r[f] for r in conv if r["force_closure"] and r.get(f) is not None]
+                entry[f"{f}_range_converged_fc"] = [min(vals), max(vals)] if vals else None
+            out[f"{g}/{o}"] = entry
+    return out
 
 
 def sweep_summary(rows: list[dict], meta: dict | None = None) -> dict:
@@ -714,6 +905,8 @@ def sweep_summary(rows: list[dict], meta: dict | None = None) -> dict:
     code = code_digest()
     ok = [r for r in rows if r.get("converged") and r.get("contact_gap_m") is not None]
     gap = max(ok, key=lambda r: r["contact_gap_m"]) if ok else None
+    okp = [r for r in rows if r.get("converged") and r.get("max_penetration_m") is not None]
+    pen = max(okp, key=lambda r: r["max_penetration_m"]) if okp else None
     return _clean({
         "rows": len(rows),
         "converged": sum(bool(r.get("converged")) for r in rows),
@@ -734,10 +927,20 @@ def sweep_summary(rows: list[dict], meta: dict | None = None) -> dict:
             )
             for g in _grasps(rows) for o in OBJECTIVES
         },
+        "penetration_over_1e-4_m_converged": sorted(
+            r["key"] for r in rows if r.get("converged")
+            and (r.get("max_penetration_m") or 0.0) > 1e-4
+        ),
         "rows_from_other_code": sum(r.get("code_sha256") != code for r in rows),
         "code_sha256": code,
         "max_contact_gap_converged_m": None if gap is None else gap["contact_gap_m"],
         "max_contact_gap_converged_row": None if gap is None else gap["key"],
+        "max_penetration_converged_m": None if pen is None else pen["max_penetration_m"],
+        "max_penetration_converged_row": None if pen is None else pen["key"],
+        "non_penetration": sorted({(r.get("scenario") or {}).get("non_penetration") or "?"
+                                   for r in rows}),
+        "quality_settings": dict(QUALITY),
+        "quality": quality_summary(rows),
         "total_solve_time_s": sum(r.get("solve_time_s") or 0.0 for r in rows),
         "total_build_time_s": sum(r.get("build_time_s") or 0.0 for r in rows),
         "thresholds": {"J1_m2": J1_TOL, "abs_J2": J2_TOL},
@@ -879,6 +1082,9 @@ def objectives_plot(rows: list[dict], path: str | Path) -> Path:
 
 __all__ = [
     "PAPER_TABLES",
+    "QUALITY",
+    "analyse_result",
+    "object_normals",
     "make_tables",
     "objectives_plot",
     "paper_converged",

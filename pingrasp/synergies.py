@@ -11,12 +11,15 @@ posture and an increment of the hand's joint angles are (paper, §2.1)::
 
 so the synergy amplitudes ``z`` [rad] replace the joint angles as unknowns.
 
-pingrasp does not ship a synergy matrix.  Santello's (M. Santello, M. Flanders,
+pingrasp does not ship Santello's synergy matrix (M. Santello, M. Flanders,
 J. F. Soechting, "Postural hand synergies for tool use", J. Neurosci. 18(23),
-1998) is data of the SynGrasp MATLAB toolbox (``SGsantelloSynergies``); the user
-points pingrasp at a copy of it (or at any other matrix) through a path
-argument, the scenario file, or the environment variable ``PINGRASP_SYNERGIES``
-(see :func:`load_synergies`).
+1998): it is data of the SynGrasp MATLAB toolbox (``SGsantelloSynergies``); the
+user points pingrasp at a copy of it (or at any other matrix) through a path
+argument, the scenario file, or the environment variable ``PINGRASP_SYNERGIES``.
+Failing those, a hand's spec may name its own default basis (``[synergies]
+default = FILE``): pingrasp's hands ship the bases derived from their own grasps
+(:mod:`pingrasp.derive`), whose rows are the hand's joints (see
+:func:`load_synergies` and :func:`map_onto_hand`).
 
 File formats (chosen by suffix, see :func:`read_synergies`):
 
@@ -32,7 +35,9 @@ A matrix is defined on the joints of the hand it was measured on; the hand
 spec's ``[synergy_map]`` says how each joint of a pingrasp hand reads a joint of
 the matrix, ``q_hand = sign * q_synergy + offset`` [rad], and
 :func:`map_onto_hand` turns the basis into one over the hand's joint
-coordinates.  No joint of a particular hand is named in this module.
+coordinates.  A basis whose rows are all joints of the hand itself (a derived
+basis) maps one to one, without the ``[synergy_map]``.  No joint of a particular
+hand is named in this module.
 """
 
 from __future__ import annotations
@@ -49,7 +54,7 @@ import numpy as np
 from .exceptions import SynergyError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .hand import Hand
+    from .hand import Hand, HandSpec
 
 ENV_VAR = "PINGRASP_SYNERGIES"
 
@@ -104,6 +109,8 @@ Then point pingrasp at the file or folder in one of three ways:
   1. pass its path explicitly (load_synergies(path), or the command-line option);
   2. give it as the synergies value in the scenario file;
   3. set the environment variable {ENV_VAR}=/path/to/it.
+Or derive a basis from the hand's own grasps (pingrasp synergies derive --hand URDF \
+--out FILE) and name it in the hand's spec: [synergies] default = "FILE".
 """
 
 
@@ -535,16 +542,59 @@ def read_synergies(path: str | Path, *, joint_names: list[str] | None = None) ->
 # -- where the matrix comes from ----------------------------------------------------------------
 
 
+def hand_spec_of(hand: Hand | HandSpec | str | Path | None) -> HandSpec | None:
+    """The spec of ``hand``: a Hand, a HandSpec, or a built-in name / URDF / spec path.
+
+    A URDF path finds its spec beside it (``<stem>.toml``), as :class:`Hand` does;
+    None when there is none.
+    """
+    from .hand import Hand, HandSpec, resolve_hand_path
+
+    if hand is None:
+        return None
+    if isinstance(hand, Hand):
+        return hand.spec
+    if isinstance(hand, HandSpec):
+        return hand
+    path = resolve_hand_path(hand)
+    spec = path if path.suffix == ".toml" else path.with_suffix(".toml")
+    return HandSpec.load(spec) if spec.is_file() else None
+
+
+def default_synergy_path(hand: Hand | HandSpec | str | Path | None) -> Path | None:
+    """The hand's default basis (its spec's ``[synergies] default``), or None if it names none.
+
+    ``hand``: as :func:`hand_spec_of`.  A default the spec names but that does not
+    exist is a SynergyError naming the spec.
+    """
+    spec = hand_spec_of(hand)
+    if spec is None or spec.default_synergies is None:
+        return None
+    p = Path(spec.default_synergies)
+    if not p.exists():
+        raise _fail(
+            p,
+            f"the hand's default synergy basis (the [synergies] default of {spec.path}) "
+            "is not there: no such file",
+        )
+    return p
+
+
 def find_synergies(
-    path: str | Path | None = None, scenario_value: str | Path | None = None
+    path: str | Path | None = None,
+    scenario_value: str | Path | None = None,
+    *,
+    hand: Hand | HandSpec | str | Path | None = None,
 ) -> Path | None:
     """The synergy file to use, or None when none is given (the caller runs the full model).
 
     Resolution order: the explicit ``path``; then ``scenario_value`` (the scenario
     file's value, which the caller resolves against the scenario's folder; an empty
     string counts as not given); then the environment variable ``PINGRASP_SYNERGIES``
-    (empty counts as unset).  A given path that does not exist is a SynergyError
-    naming it and where it came from.
+    (empty counts as unset); then, when ``hand`` is given (a Hand, HandSpec, or a
+    built-in name / URDF / spec path), the hand's default basis named by its spec
+    (:func:`default_synergy_path`).  A given path that does not exist is a
+    SynergyError naming it and where it came from.
     """
     if path is not None and str(path).strip() == "":
         raise SynergyError("synergy matrix path: an empty path was given")
@@ -560,7 +610,7 @@ def find_synergies(
         if not p.exists():
             raise _fail(p, f"synergy matrix not found (from {origin}): no such file or folder")
         return p
-    return None
+    return default_synergy_path(hand)
 
 
 def load_synergies(
@@ -568,15 +618,17 @@ def load_synergies(
     *,
     scenario_value: str | Path | None = None,
     joint_names: list[str] | None = None,
+    hand: Hand | HandSpec | str | Path | None = None,
 ) -> SynergyBasis:
-    """Load the synergy matrix: ``path``, else the scenario's value, else $PINGRASP_SYNERGIES.
+    """Load the synergy matrix: ``path``, else the scenario's value, else $PINGRASP_SYNERGIES,
+    else the default basis of ``hand`` (named by its spec; see :func:`find_synergies`).
 
-    When none is given this raises a SynergyError that explains where Santello's
-    matrix comes from (SynGrasp's ``SGsantelloSynergies``) and how to point
-    pingrasp at it; callers that fall back to the full joint model use
-    :func:`find_synergies` instead.
+    When none is found this raises a SynergyError that explains where Santello's
+    matrix comes from (SynGrasp's ``SGsantelloSynergies``), how to point pingrasp
+    at it, and how to derive a hand's own basis; callers that fall back to the full
+    joint model use :func:`find_synergies` instead.
     """
-    found = find_synergies(path, scenario_value)
+    found = find_synergies(path, scenario_value, hand=hand)
     if found is None:
         raise SynergyError(MISSING_MATRIX_HELP.rstrip())
     return read_synergies(found, joint_names=joint_names)
@@ -660,18 +712,38 @@ class MappedSynergies:
         return _posture(self.mean, self.S, z, self._where)
 
 
+def is_hand_basis(basis: SynergyBasis, hand: Hand) -> bool:
+    """Whether every row of the basis names a joint of the hand (a basis of the hand itself)."""
+    names = set(hand.joint_names)
+    return all(name in names for name in basis.joint_names)
+
+
 def map_onto_hand(basis: SynergyBasis, hand: Hand) -> MappedSynergies:
     """Map a basis onto ``hand``'s joint coordinates through ``hand.spec.synergy_map``.
 
-    Two hand joints may read the same matrix joint (its row is copied).  A hand
-    joint that is not in the map, or whose synergy joint the matrix lacks, gets a
-    zero row and is listed in ``unmapped``; matrix joints no hand joint reads are
-    listed in ``dropped``.  If no hand joint reads any matrix joint, SynergyError.
+    A basis whose rows all name joints of the hand (e.g. one derived from its own
+    grasps, :mod:`pingrasp.derive`) maps one to one: row ``joint`` goes to that
+    joint, sign +1, offset 0, whatever the ``[synergy_map]`` says (the map is for
+    matrices measured on another hand).  Otherwise: two hand joints may read the
+    same matrix joint (its row is copied).  A hand joint that is not in the map, or
+    whose synergy joint the matrix lacks, gets a zero row and is listed in
+    ``unmapped``; matrix joints no hand joint reads are listed in ``dropped``.  If
+    no hand joint reads any matrix joint, SynergyError.
     """
     n, k = hand.n_joints, basis.n_components
     S = np.zeros((n, k))
     mean = np.array(hand.rest_posture(), dtype=float)
     rows = {name: i for i, name in enumerate(basis.joint_names)}
+    if is_hand_basis(basis, hand):
+        unmapped = []
+        for joint in hand.joint_names:
+            if joint not in rows:
+                unmapped.append(joint)
+                continue
+            j = hand.v_index(joint, "synergy basis")
+            S[j] = basis.components[rows[joint]]
+            mean[j] = basis.mean[rows[joint]]
+        return MappedSynergies(S, mean, [], unmapped, basis, list(hand.joint_names))
     smap = hand.spec.synergy_map
     used: set[str] = set()
     unmapped: list[str] = []

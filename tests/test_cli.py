@@ -14,7 +14,18 @@ from pingrasp import cli
 from pingrasp.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
-SUBCOMMANDS = ["solve", "sweep", "show", "check-hand", "analyse"]
+SUBCOMMANDS = ["solve", "sweep", "show", "check-hand", "analyse", "synergies"]
+
+
+def hand_without_default(folder: Path) -> Path:
+    """A copy of the human hand's spec that names no default synergy basis."""
+    text = (REPO / "urdf" / "hand.toml").read_text()
+    text = text.replace('urdf = "hand.urdf"', f'urdf = "{REPO / "urdf" / "hand.urdf"}"')
+    text = text.replace('[synergies]\ndefault = "hand.synergies.csv"\n', "")
+    assert "[synergies]" not in text
+    path = folder / "bare_hand.toml"
+    path.write_text(text)
+    return path
 
 
 def one_line_error(capsys, *fragments: str) -> str:
@@ -161,14 +172,17 @@ def test_solve_missing_hand(capsys, tmp_path):
 
 
 def test_solve_without_a_synergy_matrix(capsys, monkeypatch, tmp_path):
+    # a hand whose spec names no default basis (the built-in hands ship one)
     monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
-    assert main(["solve", "tripod", "--out", str(tmp_path)]) == 2
+    bare = hand_without_default(tmp_path)
+    out = tmp_path / "out"
+    assert main(["solve", "tripod", "--hand", str(bare), "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("pingrasp: error: no synergy matrix given")
     assert "SGsantelloSynergies" in err and "PINGRASP_SYNERGIES" in err
     assert "pingrasp: hint:" in err and "--full" in err
     assert "Traceback" not in err
-    assert not list(tmp_path.iterdir())  # nothing solved, nothing written
+    assert not out.exists()  # nothing solved, nothing written
 
 
 def test_solve_missing_export_module_fails_before_solving(capsys, monkeypatch, tmp_path):
@@ -304,12 +318,17 @@ def test_check_hand_builtin(capsys, with_santello):
     assert out.rstrip().endswith("no problems found")
 
 
-def test_check_hand_from_spec_without_matrix(capsys, monkeypatch):
+def test_check_hand_from_spec_without_matrix(capsys, monkeypatch, tmp_path):
     monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
+    # without a matrix the hand's own default basis is checked (one to one)
     assert main(["check-hand", str(REPO / "urdf" / "paradigmatic.toml")]) == 0
     out = capsys.readouterr().out
     assert "SynGrasp paradigmatic hand" in out
-    assert "mapping not checked" in out
+    assert "the hand's default basis" in out and "20 of 20 matrix rows" in out
+    assert "<- the same joint (own basis)" in out
+    # a hand with no default basis: nothing to check
+    assert main(["check-hand", str(hand_without_default(tmp_path))]) == 0
+    assert "mapping not checked" in capsys.readouterr().out
 
 
 def test_check_hand_missing_urdf(capsys, tmp_path):
@@ -368,8 +387,17 @@ def test_sweep_tiny(capsys, tmp_path, with_santello):
 
 
 def test_sweep_without_a_matrix(capsys, monkeypatch, tmp_path):
+    # grasps of a hand whose spec names no default basis (the built-in hands ship one)
     monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
-    assert main(["sweep", "--out", str(tmp_path)]) == 2
+    bare = hand_without_default(tmp_path)
+    text = (
+        (REPO / "scenarios" / "tripod.toml")
+        .read_text()
+        .replace('hand = "hand"', f'hand = "{bare}"')
+    )
+    (tmp_path / "bare_tripod.toml").write_text(text)
+    argv = ["sweep", "--grasps", str(tmp_path / "bare_tripod.toml"), "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("pingrasp: error: no synergy matrix given")
     assert "--n-z" in err and "Traceback" not in err

@@ -50,14 +50,13 @@ def test_example_runs(script, tmp_path):
     proc = run(script, args, tmp_path, matrix=True)
     assert proc.returncode == 0, proc.stderr
     assert re.search(expected, proc.stdout, re.M), proc.stdout
-    model = "synergy" if SANTELLO.is_file() else "full"
     if script != "synergy_sweep.py":
-        assert f"model: {model}" in proc.stdout, proc.stdout
+        # with Santello's matrix or, without it, the hand's shipped default basis
+        assert "model: synergy" in proc.stdout, proc.stdout
 
 
-def test_example_without_the_matrix_runs_the_full_model(tmp_path):
+def test_example_without_the_matrix_runs_on_the_default_basis(tmp_path):
     proc = run("tripod_sphere.py", ["{tmp}/tripod.html"], tmp_path, matrix=False)
     assert proc.returncode == 0, proc.stderr
-    assert "PINGRASP_SYNERGIES is not set" in proc.stdout
-    assert "model: full" in proc.stdout
+    assert "model: synergy" in proc.stdout
     assert re.search(CASES["tripod_sphere.py"][1], proc.stdout, re.M), proc.stdout

@@ -1,5 +1,7 @@
 """Scenario files: loading, overrides, validation with clear messages."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -30,10 +32,22 @@ def test_solve_function_full_model_without_synergy_file(monkeypatch):
     assert r.converged and r.model == "full"
 
 
-def test_missing_synergy_matrix_says_where_it_comes_from(monkeypatch):
+def test_missing_synergy_matrix_says_where_it_comes_from(monkeypatch, tmp_path):
+    # a hand whose spec names no default basis (the built-in hands ship one)
     monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
+    urdf = Path(__file__).resolve().parents[1] / "urdf" / "hand.urdf"
+    text = urdf.with_suffix(".toml").read_text().replace('urdf = "hand.urdf"', f'urdf = "{urdf}"')
+    text = text.replace('[synergies]\ndefault = "hand.synergies.csv"\n', "")
+    (tmp_path / "bare.toml").write_text(text)
     with pytest.raises(SynergyError, match="SGsantelloSynergies"):
-        Solver().solve(Scenario.load("tripod"))
+        Solver().solve(Scenario.load("tripod").replace(hand=str(tmp_path / "bare.toml")))
+
+
+def test_default_synergy_basis_of_the_hand(monkeypatch):
+    # no matrix given: the hand's own default basis (its spec's [synergies] default)
+    monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
+    syn = Scenario.load("tripod").load_synergies(Scenario.load("tripod").load_hand())
+    assert syn.basis.source.endswith("hand.synergies.csv") and syn.unmapped == []
 
 
 def _write(tmp_path, text):

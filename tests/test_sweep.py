@@ -1,4 +1,5 @@
-"""The sweep (pingrasp.sweep): atomic rows, resuming, invalidation, failures, jobs, tables, plot.
+"""The sweep (pingrasp.sweep): atomic rows, resuming, invalidation, failures, jobs, tables, plot,
+and the grasp analysis of every row (force closure, epsilon L1 / Linf, GWS volume).
 
 Tiny sweeps of the tripod grasp: the full joint model (needs no synergy matrix) and
 n_z in {15, 1} (needs the shared Santello CSV; skipped when it is not there).
@@ -14,13 +15,17 @@ from pathlib import Path
 import pytest
 
 from pingrasp import sweep
+from pingrasp.objects import make_object
 from pingrasp.problem import SolverOptions
+from pingrasp.quality import analyse_grasp
+from pingrasp.result import GraspResult
 from pingrasp.scenario import Solver
 
 CSV = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "santello_synergies.csv"
 needs_csv = pytest.mark.skipif(not CSV.is_file(), reason=f"{CSV} (Santello matrix) not here")
 GRASP = "tripod"
 FULL_ONLY = dict(n_z_values=(), include_full=True, progress=False)
+QUALITY_COLUMNS = ("force closure", "epsilon L1 [-]", "epsilon Linf [-]", "GWS volume L1 [N^6]")
 
 
 @pytest.fixture
@@ -74,6 +79,14 @@ def test_full_rows_written_atomically_and_resumed(tmp_path, monkeypatch, count_s
         assert "max_contact_gap" in on_disk["verification"]
         assert on_disk["code_sha256"] == sweep.code_digest()
         assert on_disk["status"] != "error" and on_disk["iterations"] > 0
+        q = on_disk["quality"]
+        assert (q["mu"], q["n_edges"], q["normals"]) == (0.5, 8, "finger")
+        assert q["char_length"] == pytest.approx(0.03) and "radius" in q["char_length_name"]
+        assert isinstance(on_disk["force_closure"], bool)
+        assert on_disk["epsilon_l1"] == q["epsilon_l1"] >= 0.0
+        assert on_disk["epsilon_linf"] >= on_disk["epsilon_l1"]
+        assert on_disk["gws_volume_l1"] > 0.0
+        assert on_disk["settings"]["quality"] == sweep.QUALITY
     assert not list((tmp_path / "rows").glob("*.tmp")), "no temporary file left behind"
     again = sweep.run_sweep((GRASP,), tmp_path, save_results=False, **FULL_ONLY)
     assert len(count_solves) == 2, "the second run solves nothing"
@@ -184,7 +197,7 @@ def test_tables_have_the_papers_columns(small_sweep, tmp_path):
     assert table[0][:5] == ["n_z", "J1+J2", "J1 [m^2]", "J2 [-]", "only J1 [m^2]"]
     for obj in ("J1+J2", "only J1"):
         for col in ("status", "converged", "iterations", "solve time [s]",
-                    "coal contact gap [m]", "max penetration [m]"):  # fmt: skip
+                    "coal contact gap [m]", "max penetration [m]", *QUALITY_COLUMNS):  # fmt: skip
             assert f"{obj}: {col}" in table[0]
     assert [line[0] for line in table[1:]] == ["15", "1", "full"]
     assert all(all(cell for cell in line) for line in table)
@@ -198,6 +211,21 @@ def test_tables_have_the_papers_columns(small_sweep, tmp_path):
     assert summary["rows"] == 6 and summary["cpu"] and summary["versions"]["casadi"]
     assert set(summary["counts"][GRASP]) == {"j1+j2", "j1"}
     assert summary["total_solve_time_s"] > 0
+    # the grasp analysis: its settings above the table, its columns in it, its counts
+    assert any(ln.startswith("Grasp analysis: mu = 0.5, 8 friction-cone edges") for ln in md)
+    assert "L = 0.03 m (the sphere's radius)" in "\n".join(md)
+    col = table[0].index("J1+J2: force closure")
+    assert {line[col] for line in table[1:]} <= {"yes", "no"}
+    by_key = {r["key"]: r for r in rows}
+    assert table[1][col] == ("yes" if by_key["tripod__synergy__nz15__j1+j2"]["force_closure"]
+                             else "no")  # fmt: skip
+    eps = table[0].index("only J1: epsilon L1 [-]")
+    assert float(table[1][eps]) == pytest.approx(by_key["tripod__synergy__nz15__j1"]["epsilon_l1"])
+    q = summary["quality"][f"{GRASP}/j1+j2"]
+    assert q["rows"] == 3 and 0 <= q["force_closure"] <= 3
+    assert summary["quality_settings"] == sweep.QUALITY
+    assert summary["non_penetration"] == ["off"]
+    assert summary["max_penetration_converged_m"] >= 0
 
 
 @needs_csv
@@ -231,6 +259,46 @@ def test_parallel_gives_the_same_rows_and_records_errors(small_sweep, tmp_path):
         )  # fmt: skip
         for k in ("J1_m2", "J2"):
             assert a[k] == pytest.approx(b[k], rel=1e-6, abs=1e-20)
+
+
+@needs_csv
+def test_row_quality_is_the_analysis_of_its_saved_result(small_sweep):
+    """One place computes it: analyse_result = quality.analyse_grasp on the result's contacts."""
+    out, rows = small_sweep
+    for r in rows:
+        res = GraspResult.load(out / r["result"])
+        assert res.quality["epsilon_l1"] == r["epsilon_l1"]
+        obj = make_object(res.object)
+        q = analyse_grasp(res.contact_points, res.contact_normals, obj.position,
+                          obj.characteristic_length, mu=0.5, m=8)  # fmt: skip
+        assert q.force_closure == r["force_closure"]
+        assert q.epsilon_l1 == pytest.approx(r["epsilon_l1"], abs=1e-12)
+        assert q.epsilon_linf == pytest.approx(r["epsilon_linf"], abs=1e-12)
+        assert q.gws_volume_l1 == pytest.approx(r["gws_volume_l1"], rel=1e-9)
+
+
+def test_results_dir_keeps_full_results_elsewhere(tmp_path):
+    rows = sweep.run_sweep(
+        (GRASP,), tmp_path / "rows_here", objectives=("j1",), results_dir=tmp_path / "bulky",
+        **FULL_ONLY,
+    )  # fmt: skip
+    assert (tmp_path / "bulky" / f"{rows[0]['key']}.npz").is_file()
+    assert not (tmp_path / "rows_here" / "results").exists()
+    assert GraspResult.load(tmp_path / "rows_here" / rows[0]["result"]).J1 == rows[0]["J1_m2"]
+    again = sweep.run_sweep(
+        (GRASP,), tmp_path / "rows_here", objectives=("j1",), results_dir=tmp_path / "bulky",
+        **FULL_ONLY,
+    )  # fmt: skip
+    assert again[0]["resumed"]
+
+
+def test_changed_analysis_setting_invalidates_row(tmp_path, monkeypatch, count_solves):
+    kw = dict(save_results=False, objectives=("j1",), **FULL_ONLY)
+    first = sweep.run_sweep((GRASP,), tmp_path, **kw)
+    monkeypatch.setitem(sweep.QUALITY, "mu", 0.3)
+    second = sweep.run_sweep((GRASP,), tmp_path, **kw)
+    assert len(count_solves) == 2 and second[0]["settings_hash"] != first[0]["settings_hash"]
+    assert second[0]["quality"]["mu"] == 0.3
 
 
 def test_paper_tables_transcribed():
