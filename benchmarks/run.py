@@ -480,7 +480,9 @@ def bench_price(b: Bench, rep: Report, growth: dict) -> dict:
         f"larger than the full model's (see 'Where the time goes'); the synergy model wins "
         f"here, if it does, by its iteration count."
     )
-    return {"ratio_wall": ratio_wall, "ratio_cpu": ratio_cpu, "N": N}
+    # relative spread of the ratio: the two medians' IQRs, relative
+    spread = syn.wall.iqr / syn.wall.median + full.wall.iqr / full.wall.median
+    return {"ratio_wall": ratio_wall, "ratio_cpu": ratio_cpu, "N": N, "spread": spread}
 
 
 # -- 4. kinematics ------------------------------------------------------------------------------
@@ -781,6 +783,14 @@ def bench_sweep(b: Bench, rep: Report) -> dict:
         rep.record(f"run_sweep jobs=1, {name}", "now / this variant", "ratio", r)
         text.append(f"{name}: {r:.2f}x faster than now")
     rep.line("Ratios of medians: " + "; ".join(text) + ".")
+    rep.line()
+    c1, c2 = runs[("now", 1)]["cpu"].median, runs[("now", 2)]["cpu"].median
+    rep.line(
+        f"jobs = 2 spends {c2 - c1:+.1f} s more CPU than jobs = 1 ({c2:.1f} s vs {c1:.1f} s, "
+        "this process and its workers): two `spawn` workers import pingrasp and build their "
+        "own NLPs. Its wall time depends on two free cores, which this shared 2-core machine "
+        "rarely has: read the CPU column, and the minimum, for what 2 jobs can do."
+    )
     return runs
 
 
@@ -1074,6 +1084,12 @@ def bench_where(b: Bench, rep: Report, table: dict, sweep: dict) -> dict:
     )
     rep.line()
     rep.table(["part", "calls", "wall [ms]", "per call [us]", "share"], rows)
+    rep.line(
+        "No Python runs inside IPOPT's loop (no callbacks: CasADi's n_call_callback_fun = "
+        f"{int(st.get('n_call_callback_fun', 0))}); the NLP's functions are CasADi SX "
+        "virtual-machine code."
+    )
+    rep.line()
     rep.record("tripod target row", "share in IPOPT itself", "-", inside / total)
     logs = {}
     for name, extra in (("defaults", {}), (PROPOSAL_TEXT, PROPOSAL)):
@@ -1193,7 +1209,12 @@ def targets(b: Bench, rep: Report, res: dict) -> None:
     if pr:
         add(
             f"synergy cheaper than full at N = {pr['N']} (full / synergy > 1)",
-            f"{pr['ratio_wall']:.2f} (CPU {pr['ratio_cpu']:.2f})",
+            f"{pr['ratio_wall']:.2f} (CPU {pr['ratio_cpu']:.2f})"
+            + (
+                f"; within the spread of the two medians (+-{pr['spread']:.0%})"
+                if abs(pr["ratio_wall"] - 1) < pr["spread"]
+                else ""
+            ),
             pr["ratio_wall"] > 1,
         )
     for N in sorted(P):
