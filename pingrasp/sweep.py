@@ -51,10 +51,11 @@ Parallel runs
     ``jobs > 1`` runs rows in ``spawn`` worker processes
     (``concurrent.futures.ProcessPoolExecutor``).  Each worker keeps one
     :class:`~pingrasp.scenario.Solver` for its lifetime, so hands, synergy
-    matrices and NLPs are loaded/built once per worker and reused.  Every row of
-    this sweep is its own NLP structure (``n_z`` and the objective are part of
-    it), so what the workers share is the hand and the synergy matrix; rows are
-    submitted grasp by grasp, largest ``n_z`` first.  An exception in a row is
+    matrices and NLPs are loaded/built once per worker and reused.  One NLP
+    serves every row of a grasp's synergy model (``n_z`` and the objective are
+    solve-time choices), another its full model, so a worker builds at most one
+    per structure it meets; rows are submitted grasp by grasp, largest ``n_z``
+    first.  An exception in a row is
     recorded as a failed row with its message and traceback; a worker that dies
     (e.g. a crash in native code) is detected, the rows it was running are
     retried alone in a fresh process, and a row that kills its process again is
