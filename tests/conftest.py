@@ -41,3 +41,17 @@ def solver():
     from pingrasp.scenario import Solver
 
     return Solver()
+
+
+@pytest.fixture(scope="session")
+def tripod_grasps():
+    """Two real solves of the tripod grasp, shared by the viz and browser tests: n_z = 15 and 5
+    (paper Fig. 5) with Santello's matrix, or without it the full model with J1 + J2 and J1."""
+    from pingrasp.scenario import Scenario, Solver
+
+    solver, sc = Solver(), Scenario.load("tripod")
+    if SANTELLO.is_file():
+        scs = [sc.replace(n_z=n, synergy_file=str(SANTELLO)) for n in (15, 5)]
+    else:
+        scs = [sc.replace(model="full"), sc.replace(model="full", objective="j1")]
+    return [solver.solve(s) for s in scs]

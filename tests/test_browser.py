@@ -27,7 +27,6 @@ needs_chromium = pytest.mark.skipif(
     reason="no `chromium` on PATH (Debian: apt-get install chromium) for the browser test",
 )
 
-SANTELLO = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "santello_synergies.csv"
 WINDOW = (1200, 900)
 TIMEOUT_S = 120
 
@@ -37,17 +36,8 @@ OBJECT_HUE_TOL, OBJECT_MIN_SAT = 0.06, 0.25
 
 
 @pytest.fixture(scope="module")
-def grasps() -> list[GraspResult]:
-    """The tripod grasp with n_z = 15 and 5 (paper Fig. 5), or without the Santello
-    matrix the full model with J1 + J2 and with J1 only."""
-    from pingrasp.scenario import Scenario, Solver
-
-    solver, sc = Solver(), Scenario.load("tripod")
-    if SANTELLO.is_file():
-        scs = [sc.replace(n_z=n, synergy_file=str(SANTELLO)) for n in (15, 5)]
-    else:
-        scs = [sc.replace(model="full"), sc.replace(model="full", objective="j1")]
-    return [solver.solve(s) for s in scs]
+def grasps(tripod_grasps) -> list[GraspResult]:
+    return tripod_grasps
 
 
 def screenshot(html: Path, png: Path, profile: Path) -> np.ndarray:

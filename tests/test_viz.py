@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import base64
 import re
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -15,25 +14,10 @@ from pingrasp.exceptions import HandFileError, PingraspError
 from pingrasp.hand import Hand
 from pingrasp.result import GraspResult
 
-SANTELLO = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "santello_synergies.csv"
-
-
-def solve_grasps() -> list[GraspResult]:
-    """Two real solves of the tripod grasp: n_z = 15 and 5 (paper Fig. 5) if the
-    Santello matrix is here, else the full model with J1 + J2 and with J1 only."""
-    from pingrasp.scenario import Scenario, Solver
-
-    solver, sc = Solver(), Scenario.load("tripod")
-    if SANTELLO.is_file():
-        scs = [sc.replace(n_z=n, synergy_file=str(SANTELLO)) for n in (15, 5)]
-    else:
-        scs = [sc.replace(model="full"), sc.replace(model="full", objective="j1")]
-    return [solver.solve(s) for s in scs]
-
 
 @pytest.fixture(scope="module")
-def grasps() -> list[GraspResult]:
-    return solve_grasps()
+def grasps(tripod_grasps) -> list[GraspResult]:
+    return tripod_grasps
 
 
 @pytest.fixture(scope="module")
