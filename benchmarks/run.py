@@ -16,9 +16,10 @@ measured in this run, on this machine.  Sections:
 4. kinematics: CasADi FK (as the NLP builds it) against Pinocchio's C++;
 5. the peer: SciPy SLSQP with finite differences on Pinocchio's kinematics;
 6. the whole sweep of Tables 1 and 2 (``run_sweep``), 1 and 2 jobs;
-7. ablations: one NLP per structure vs one per row, IPOPT tolerances, CasADi
+7. the optimisations: the settings of before, then each optimisation added;
+8. ablations: one NLP per structure vs one per row, IPOPT tolerances, CasADi
    JIT, IPOPT and MUMPS options;
-8. where the time goes (IPOPT's linear algebra vs function evaluations vs
+9. where the time goes (IPOPT's linear algebra vs function evaluations vs
    build) and the issue's targets, PASS or FAIL.
 
 ``--quick`` runs a tiny configuration (2 repeats, N in {1, 5}, no sweep, no
@@ -74,9 +75,20 @@ GRASPS = ("tripod", "prismatic")
 OBJECTIVES = ("j1+j2", "j1")
 OLD_TOL = {"tol": 1e-14, "acceptable_tol": 1e-10}  # the setting before the current one
 NEW_TOL = {"tol": 1e-10, "acceptable_tol": 1e-8}
-# MUMPS fill-reducing ordering: IPOPT's default 7 lets MUMPS choose; 0 is AMD
-PROPOSAL = {"mumps_pivot_order": 0}
-PROPOSAL_TEXT = "IPOPT option mumps_pivot_order = 0 (AMD ordering)"
+# SolverOptions before the optimisations recorded in "Optimisations": IPOPT's own defaults
+# for the interior-point start and the barrier subproblems, MUMPS choosing its ordering
+# (7), every solve cold-started at its N nodes
+BEFORE = {"bound_push": 1e-2, "bound_frac": 1e-2, "barrier_tol_factor": 10.0,
+          "mumps_pivot_order": 7, "coarse_start": False}  # fmt: skip
+# the optimisations, applied one after the other (the last line is pingrasp now)
+STEPS = [
+    ("before (IPOPT's defaults, cold start)", BEFORE),
+    ("+ mumps_pivot_order = 0 (AMD ordering)", {**BEFORE, "mumps_pivot_order": 0}),
+    ("+ bound_push = bound_frac = 1e-6",
+     {**BEFORE, "mumps_pivot_order": 0, "bound_push": 1e-6, "bound_frac": 1e-6}),
+    ("+ barrier_tol_factor = 1000 (all four IPOPT options)", {"coarse_start": False}),
+    ("+ 1-node start (pingrasp now)", {}),
+]  # fmt: skip
 SLOW_SOLVE = 2.0  # [s]: a solve slower than this is repeated at most 3 times
 JIT_FLAGS = ("-O1", "-O2")
 
@@ -226,23 +238,26 @@ class Bench:
             return sc.replace(model="full", nodes=nodes, objective=objective)
         return sc.replace(n_z=n_z, nodes=nodes, objective=objective)
 
-    def build(self, sc, extra: dict | None = None, tol: dict | None = None) -> GraspProblem:
-        """A fresh GraspProblem for the scenario's structure (what the build time times)."""
+    def build(self, sc, extra: dict | None = None, settings: dict | None = None) -> GraspProblem:
+        """A fresh GraspProblem for the scenario's structure (what the build time times).
+
+        ``extra``: IPOPT options added to the scenario's; ``settings``: SolverOptions fields.
+        """
         hand = self.solver.hand(sc)
         syn = self.solver.synergies(sc, hand)
         merged = {**sc.solver.extra, **(extra or {})}
-        opts = dataclasses.replace(sc.solver, **(tol or {}), extra=merged)
+        opts = dataclasses.replace(sc.solver, **(settings or {}), extra=merged)
         return GraspProblem(
             hand, type(sc.make_object()), sc.contacts, synergies=syn, n_z=sc.n_z,
             nodes=sc.nodes, objective=sc.objective, bounds=sc.bounds, options=opts,
             non_penetration=sc.non_penetration,
         )  # fmt: skip
 
-    def builds(self, sc, k: int, extra: dict | None = None):
+    def builds(self, sc, k: int, extra: dict | None = None, settings: dict | None = None):
         """k fresh builds: (wall Summary, CPU Summary, the last problem)."""
         walls, cpus, prob = [], [], None
         for _ in range(k):
-            prob, w, c = timed(self.build, sc, extra)
+            prob, w, c = timed(self.build, sc, extra, settings)
             walls.append(w)
             cpus.append(c)
         return Summary.of(walls), Summary.of(cpus), prob
@@ -254,7 +269,7 @@ class Bench:
             prob.solve, obj, q0, n_z=sc.n_z, objective=sc.objective,
             non_penetration=sc.non_penetration,
         )  # fmt: skip
-        return r, cpu, prob.solver.stats()
+        return r, cpu, merged_stats(prob.solve_stats)
 
     def solves(self, prob: GraspProblem, sc, k: int | None = None) -> Solves:
         k = k or self.cfg.repeats
@@ -270,6 +285,18 @@ class Bench:
                 break
         calls = {key[7:]: int(v) for key, v in st.items() if key.startswith("n_call_nlp")}
         return Solves(Summary.of(walls), Summary.of(cpus), Summary.of(fns), r, st, calls)
+
+
+def merged_stats(stages: list[dict]) -> dict:
+    """CasADi's timers and call counts summed over a solve's IPOPT runs (its stages)."""
+    out: dict = {"stages": len(stages)}
+    for st in stages:
+        for k, v in st.items():
+            if k.startswith(("t_wall_", "t_proc_", "n_call_")) and isinstance(v, (int, float)):
+                out[k] = out.get(k, 0) + v
+    if stages:
+        out["return_status"] = stages[-1].get("return_status")
+    return out
 
 
 def free_variables(prob: GraspProblem, n_z: int | None) -> int:
@@ -340,8 +367,12 @@ def bench_table(b: Bench, rep: Report) -> dict:
         build_rows,
     )  # fmt: skip
     rep.line(
-        "Solve = one cold-started IPOPT solve (`GraspResult.solve_time`, wall) and the "
-        "process CPU time of `GraspProblem.solve`. Cells: median (min, IQR) of "
+        "Solve = `GraspProblem.solve` from no given start, as `pingrasp.solve` runs it: "
+        "for N > 1 the 1-node problem first, then the N-node one from that grasp spread over "
+        "the nodes (`GraspResult.solve_time`: the IPOPT wall time of both stages; "
+        "iterations: both stages), and the process CPU time of `GraspProblem.solve`. The "
+        "build of a structure with N > 1 includes its 1-node problem. "
+        "Cells: median (min, IQR) of "
         f"{cfg.repeats} solves (at most 3 for solves over {SLOW_SOLVE:g} s). "
         "'in functions': share of the wall time spent evaluating the NLP's CasADi functions."
     )
@@ -357,22 +388,18 @@ def bench_table(b: Bench, rep: Report) -> dict:
 # -- 2. growth with N ---------------------------------------------------------------------------
 
 
-def bench_growth(b: Bench, rep: Report, extra: dict | None = None, models=None) -> dict:
+def bench_growth(b: Bench, rep: Report) -> dict:
     cfg = b.cfg
-    proposal = extra is not None
-    if not proposal:
-        rep.section("Growth with N")
-    models = models or ([5] if b.has_synergies else []) + [None]
+    rep.section("Growth with N")
+    models = ([5] if b.has_synergies else []) + [None]
     data = {}
     rows = []
     for n_z in models:
-        for N in cfg.nodes if not proposal else [n for n in cfg.nodes if n == 1 or n >= 10]:
+        for N in cfg.nodes:
             sc = b.scenario("tripod", n_z, N)
-            bw, _, prob = b.builds(sc, 1 if proposal else cfg.repeats, extra)
+            bw, _, prob = b.builds(sc, cfg.repeats)
             s = b.solves(prob, sc)
             data[(n_z, N)] = (bw, s, prob)
-            if proposal:
-                continue
             case = f"tripod {row_label(n_z)} J1+J2 N={N}"
             rep.record(case, "build wall", "s", bw)
             rep.record(case, "solve wall", "s", s.wall)
@@ -384,19 +411,21 @@ def bench_growth(b: Bench, rep: Report, extra: dict | None = None, models=None) 
             rep.record(case, "constraints", "-", prob.n_constraints)
             rows.append([
                 row_label(n_z), N, free_variables(prob, n_z), prob.n_constraints, bw.text(),
-                ms(s.wall), ms(s.cpu), s.iterations, f"{s.per_iteration.median * 1e3:.2f}",
+                ms(s.wall), ms(s.cpu), s.iterations, stage_iterations(s.result),
+                f"{s.per_iteration.median * 1e3:.2f}",
                 f"{s.functions.median / s.wall.median:.0%}", "yes" if s.result.converged else "no",
             ])  # fmt: skip
-    if proposal:
-        return data
     rep.line(
         "Tripod, J1 + J2, synergy n_z = 5 and the full model. 'variables' are those IPOPT "
-        "optimises (fixed amplitudes removed)."
+        "optimises (fixed amplitudes removed). 'iterations' of both stages; 'per stage': the "
+        "1-node stage + the N-node one (the N-node stage starts from a grasp and only polishes "
+        "it, so the solve time grows with N through the cost of its few iterations)."
     )
     rep.line()
     rep.table(
         ["model", "N", "variables", "constraints", "build [s]", "solve wall [ms]",
-         "solve CPU [ms]", "iterations", "ms/iteration", "in functions", "converged"],
+         "solve CPU [ms]", "iterations", "per stage", "ms/iteration", "in functions",
+         "converged"],
         rows,
     )  # fmt: skip
     fits = growth_fits(data, models, cfg.nodes)
@@ -408,6 +437,12 @@ def bench_growth(b: Bench, rep: Report, extra: dict | None = None, models=None) 
         fit_rows.append([row_label(n_z), what, span, f"{a:.2f}"])
     rep.table(["model", "quantity", "N range", "exponent"], fit_rows)
     return {"data": data, "fits": fits}
+
+
+def stage_iterations(r) -> str:
+    """'1-node + N-node' iterations of a result (its own count when it had one stage)."""
+    stages = [st["iterations"] for st in r.info.get("stages", [])]
+    return " + ".join(str(k) for k in [*stages, r.iterations - sum(stages)])
 
 
 def growth_fits(data: dict, models, nodes) -> dict:
@@ -470,15 +505,18 @@ def bench_price(b: Bench, rep: Report, growth: dict) -> dict:
     )  # fmt: skip
     rep.line(
         f"**full / synergy: {ratio_wall:.2f} (wall), {ratio_cpu:.2f} (CPU), "
-        f"{ratio_it:.2f} per iteration.** The synergy model removes {measured} variables "
-        f"here, not the paper's (26 - n_z) N = {paper}: pingrasp's multiple shooting keeps "
-        f"the node postures q_n (27 per node) as unknowns in both models, so synergies "
-        f"remove only the difference between the joint increments (20 per node) and the "
-        f"amplitudes (n_z per node). And an iteration is not cheaper: each node's chain "
-        f"constraint couples the 20 joint coordinates to the amplitudes through the dense "
-        f"20 x n_z block of S (the full model's is the identity), which makes the KKT factor "
-        f"larger than the full model's (see 'Where the time goes'); the synergy model wins "
-        f"here, if it does, by its iteration count."
+        f"{ratio_it:.2f} per iteration.** Iterations (1-node + N-node stage): synergy "
+        f"{stage_iterations(syn.result)}, full {stage_iterations(full.result)}. The synergy "
+        f"model removes {measured} variables here, not the paper's (26 - n_z) N = {paper}: "
+        f"pingrasp's multiple shooting keeps the node postures q_n (27 per node) as unknowns "
+        f"in both models, so synergies remove only the difference between the joint "
+        f"increments (20 per node) and the amplitudes (n_z per node). Fewer variables do not "
+        f"make an iteration cheaper: each node's chain constraint couples the 20 joint "
+        f"coordinates to the amplitudes through the dense 20 x n_z block of S (the full "
+        f"model's is the identity), which enlarges the KKT factor (see 'Where the time "
+        f"goes'); and the count of iterations is set by the 1-node stage, where closing the "
+        f"grasp within the n_z-dimensional posture space takes the synergy model more "
+        f"iterations than the full model with its 20 free joints."
     )
     # relative spread of the ratio: the two medians' IQRs, relative
     spread = syn.wall.iqr / syn.wall.median + full.wall.iqr / full.wall.median
@@ -647,10 +685,11 @@ class SweepProbes:
 
     Wraps ``pingrasp.sweep.analyse_result`` (the grasp analysis) and
     ``pingrasp.scenario.verify_grasp`` (coal's check) with timers; with
-    ``linf=False`` the analysis skips its L-infinity hull (``compute_linf=False``).
+    ``linf=True`` the analysis computes the L-infinity hull of every row, as the
+    sweep did before (``compute_linf=True``; the sweep now asks ``"if_closure"``).
     """
 
-    def __init__(self, linf: bool = True):
+    def __init__(self, linf: bool | None = None):
         self.linf = linf
         self.analysis = self.verification = 0.0
         self._undo: list = []
@@ -675,7 +714,7 @@ class SweepProbes:
         import pingrasp.sweep
 
         self._wrap(pingrasp.sweep, "analyse_result", "analysis",
-                   **({} if self.linf else {"compute_linf": False}))  # fmt: skip
+                   **({"compute_linf": True} if self.linf else {}))  # fmt: skip
         self._wrap(pingrasp.scenario, "verify_grasp", "verification")
         return self
 
@@ -684,10 +723,12 @@ class SweepProbes:
             setattr(module, name, original)
 
 
+SWEEP_BEFORE = "before (IPOPT's defaults, cold starts, L-infinity hull of every row)"
+# name: (SolverOptions fields, L-infinity hull of every row)
 SWEEP_VARIANTS = {
-    "now": (None, True),
-    PROPOSAL_TEXT: (PROPOSAL, True),
-    f"{PROPOSAL_TEXT} + grasp analysis without its L-infinity hull": (PROPOSAL, False),
+    "now": (None, None),
+    "now, with the L-infinity hull of every row": (None, True),
+    SWEEP_BEFORE: (BEFORE, True),
 }
 
 
@@ -699,12 +740,12 @@ def process_and_children_cpu() -> float:
     return time.process_time() + ch.ru_utime + ch.ru_stime
 
 
-def run_sweeps(b: Bench, jobs: int, extra: dict | None, linf: bool) -> dict:
+def run_sweeps(b: Bench, jobs: int, settings: dict | None, linf: bool | None) -> dict:
     """``run_sweep`` of Tables 1 and 2, repeated; wall times and the last run's breakdown."""
     from pingrasp.sweep import run_sweep
 
     cfg = b.cfg
-    overrides = None if extra is None else {"solver": SolverOptions(extra=dict(extra))}
+    overrides = None if settings is None else {"solver": SolverOptions(**settings)}
     walls, cpus, rows = [], [], None
     for _ in range(cfg.sweep_repeats):
         with tempfile.TemporaryDirectory() as d, SweepProbes(linf) as probes:
@@ -737,18 +778,20 @@ def bench_sweep(b: Bench, rep: Report) -> dict:
     if cfg.quick:
         rep.line("Not run with --quick.")
         return {}
-    runs = {("now", 1): run_sweeps(b, 1, None, True), ("now", 2): run_sweeps(b, 2, None, True)}
-    for name, (extra, linf) in SWEEP_VARIANTS.items():
+    runs = {("now", 1): run_sweeps(b, 1, None, None), ("now", 2): run_sweeps(b, 2, None, None)}
+    for name, (settings, linf) in SWEEP_VARIANTS.items():
         if name != "now":
-            runs[(name, 1)] = run_sweeps(b, 1, extra, linf)
+            runs[(name, 1)] = run_sweeps(b, 1, settings, linf)
     rep.line(
         "`run_sweep(('prismatic', 'tripod'), tmp, jobs=..., save_results=False)` end to end "
         "(hand loading, builds, solves, coal verification, grasp analysis, row files), a fresh "
         f"temporary folder each time, median of {cfg.sweep_repeats} runs. The breakdown "
         "(last run; jobs = 1 only) times the solves (IPOPT), the builds, coal's verification "
         "and the grasp analysis (`analyse_result`: force closure, epsilon L1 and L-infinity, "
-        "GWS volumes) in this process. The variants pass the proposals through `run_sweep`'s "
-        "`overrides` and a wrapper of `analyse_result(..., compute_linf=False)`."
+        "GWS volume) in this process. The sweep computes the L-infinity hull only for the rows "
+        "in force closure (without it epsilon L-infinity is 0); the variants pass the solver "
+        "settings of before through `run_sweep`'s `overrides` and a wrapper of "
+        "`analyse_result(..., compute_linf=True)` for the hull of every row."
     )
     rep.line()
     tab = []
@@ -779,9 +822,9 @@ def bench_sweep(b: Bench, rep: Report) -> dict:
     rep.record("run_sweep now", "speed-up jobs=2 over jobs=1", "ratio", sp)
     text = [f"2 jobs over 1: {sp:.2f}x"]
     for name in list(SWEEP_VARIANTS)[1:]:
-        r = now1 / runs[(name, 1)]["wall"].median
-        rep.record(f"run_sweep jobs=1, {name}", "now / this variant", "ratio", r)
-        text.append(f"{name}: {r:.2f}x faster than now")
+        r = runs[(name, 1)]["wall"].median / now1
+        rep.record(f"run_sweep jobs=1, {name}", "this variant / now", "ratio", r)
+        text.append(f"{name} / now: {r:.2f}")
     rep.line("Ratios of medians: " + "; ".join(text) + ".")
     rep.line()
     c1, c2 = runs[("now", 1)]["cpu"].median, runs[("now", 2)]["cpu"].median
@@ -807,7 +850,7 @@ def sweep_rows(b: Bench, grasps=GRASPS, quick: bool = False):
     return out
 
 
-def solve_pass(b: Bench, rows, extra=None, tol=None, rebuild=False) -> dict:
+def solve_pass(b: Bench, rows, extra=None, settings=None, rebuild=False) -> dict:
     """Solve rows in-process: one NLP per structure (or one per row); totals."""
     problems = {}
     it = conv = 0
@@ -819,7 +862,7 @@ def solve_pass(b: Bench, rows, extra=None, tol=None, rebuild=False) -> dict:
         key = (g, n_z is None) if not rebuild else (g, n_z, o)
         if key not in problems:
             t = time.perf_counter()
-            problems[key] = b.build(sc, extra, tol)
+            problems[key] = b.build(sc, extra, settings)
             build += time.perf_counter() - t
         r, c, _ = b.solve_once(problems[key], sc)
         it += r.iterations
@@ -880,7 +923,7 @@ def bench_ablations(b: Bench, rep: Report, table: dict) -> dict:
         ("previous: tol 1e-14, acceptable 1e-10", None, OLD_TOL),
     ]
     mumps = [
-        ("mumps_pivot_order = 0 (AMD)", PROPOSAL),
+        ("mumps_pivot_order = 7 (IPOPT's default: MUMPS chooses)", {"mumps_pivot_order": 7}),
         ("mumps_pivot_order = 6 (QAMD)", {"mumps_pivot_order": 6}),
         ("mumps_pivot_order = 5 (METIS)", {"mumps_pivot_order": 5}),
         ("mumps_scaling = 0 (no scaling)", {"mumps_scaling": 0}),
@@ -890,12 +933,13 @@ def bench_ablations(b: Bench, rep: Report, table: dict) -> dict:
     settings += [(name, extra, NEW_TOL) for name, extra in mumps]
     sweep_level = {}
     for name, extra, tol in settings:
-        sweep_level[name] = passes(b, rows, k, extra=extra, tol=tol)
+        sweep_level[name] = passes(b, rows, k, extra=extra, settings=tol)
     base = sweep_level[settings[0][0]]
     rep.line(
         f"**(b) IPOPT tolerances and (c) MUMPS options over the sweep's {len(rows)} solves** "
         f"(in-process, one NLP per structure, N = 10; builds excluded; median of {k} runs; "
-        f"iterations and statuses are deterministic). 'converged' is pingrasp's criterion "
+        f"iterations and statuses are deterministic). 'current' is pingrasp now (MUMPS with "
+        f"the AMD ordering); 'converged' is pingrasp's criterion "
         f"(J1 <= 1e-12 m^2, |J2| <= 1e-10, constraints within 1e-8)."
     )
     rep.line()
@@ -929,8 +973,8 @@ def bench_options(b: Bench, rep: Report, table: dict) -> dict:
     n_z = 5 if b.has_synergies else None
     sc = b.scenario("tripod", n_z, 10)
     options = [
-        ("IPOPT defaults (pingrasp now)", {}),
-        ("mumps_pivot_order = 0 (AMD)", PROPOSAL),
+        ("pingrasp's settings (now)", {}),
+        ("mumps_pivot_order = 7", {"mumps_pivot_order": 7}),
         ("mumps_scaling = 0", {"mumps_scaling": 0}),
         ("linear_solver = spral", {"linear_solver": "spral"}),
         ("mu_strategy = adaptive", {"mu_strategy": "adaptive"}),
@@ -949,18 +993,19 @@ def bench_options(b: Bench, rep: Report, table: dict) -> dict:
         case = f"(c) tripod {row_label(n_z)} J1+J2 N=10, {name}"
         rep.record(case, "solve wall", "s", s.wall)
         rep.record(case, "iterations", "-", s.iterations)
-        rep.record(case, "wall / defaults", "ratio", ratio)
+        rep.record(case, "wall / now", "ratio", ratio)
         rows.append([name, s.iterations, ms(s.wall), ms(s.cpu), f"{ratio:.2f}",
                      "yes" if s.result.converged else "no", s.result.status])  # fmt: skip
     rep.line(
         f"**(c) IPOPT options on one row** (tripod, {row_label(n_z)}, J1 + J2, N = 10; "
         f"{cfg.repeats} solves each, at most 3 for slow ones). SX graphs and CasADi's common "
         f"subexpression elimination are already in use (the NLP is built in SX; `expand` has "
-        f"nothing to do). The bundled IPOPT has MUMPS and SPRAL only."
+        f"nothing to do). The bundled IPOPT has MUMPS and SPRAL only. Each option is added "
+        f"to pingrasp's settings (both stages of the solve)."
     )
     rep.line()
     rep.table(
-        ["option", "iterations", "wall [ms]", "CPU [ms]", "wall / defaults", "converged",
+        ["option", "iterations", "wall [ms]", "CPU [ms]", "wall / now", "converged",
          "status"],
         rows,
     )  # fmt: skip
@@ -1033,17 +1078,109 @@ def bench_jit(b: Bench, rep: Report, table: dict) -> dict:
     return out
 
 
-# -- 8. where the time goes ---------------------------------------------------------------------
+# -- 8. the optimisations, one after the other ------------------------------------------------
+
+
+def bench_optimisations(b: Bench, rep: Report) -> dict:
+    """STEPS on the target rows (N = 10 and N = 1) and on the sweep's solves."""
+    cfg = b.cfg
+    rep.section("Optimisations")
+    n_z = 5 if b.has_synergies else None
+    k = 1 if cfg.quick else cfg.sweep_repeats
+    rows = sweep_rows(b, ("tripod",) if cfg.quick else GRASPS, quick=cfg.quick)
+    steps = STEPS[::4] if cfg.quick else STEPS
+    out, tab = {}, []
+    for name, settings in steps:
+        got = {}
+        for N in (10, 1):
+            sc = b.scenario("tripod", n_z, N)
+            got[N] = b.solves(b.build(sc, None, settings), sc)
+        sweep = passes(b, rows, k, settings=settings)
+        out[name] = {"N10": got[10], "N1": got[1], "sweep": sweep}
+        for N in (10, 1):
+            case = f"tripod {row_label(n_z)} J1+J2 N={N}, {name}"
+            rep.record(case, "solve wall", "s", got[N].wall)
+            rep.record(case, "iterations", "-", got[N].iterations)
+        case = f"sweep solves, {name}"
+        rep.record(case, "sum of solve wall", "s", sweep["solve_s"])
+        rep.record(case, "converged", "-", sweep["converged"], status_text(sweep["statuses"]))
+        tab.append([name, f"{ms(got[10].wall)} ({got[10].iterations} it.)",
+                    f"{ms(got[1].wall)} ({got[1].iterations} it.)",
+                    f"{sweep['solve_s'].text()} ({sweep['iterations']} it.)",
+                    f"{sweep['converged']}/{sweep['rows']}"])  # fmt: skip
+    base, last = out[steps[0][0]], out[steps[-1][0]]
+    for key, label in (("N10", "N = 10"), ("N1", "N = 1")):
+        r = base[key].wall.median / last[key].wall.median
+        rep.record(f"tripod {row_label(n_z)} J1+J2 {label}", "before / now", "ratio", r)
+    rs = base["sweep"]["solve_s"].median / last["sweep"]["solve_s"].median
+    rep.record("sweep solves", "before / now", "ratio", rs)
+    rep.line(
+        "What made pingrasp faster, measured now: the same rows solved with the settings "
+        "of before (first line: IPOPT's defaults for the interior-point start, bound_push = "
+        "bound_frac = 1e-2, and the barrier subproblems, barrier_tol_factor = 10; MUMPS "
+        "choosing its ordering; every solve cold-started at its N nodes) and with the "
+        "optimisations added one after the other (`SolverOptions` fields; the last line is "
+        "pingrasp now). Tripod, "
+        f"{row_label(n_z)}, J1 + J2 (median of {cfg.repeats} solves); the sweep: its "
+        f"{len(rows)} solves in-process, one NLP per structure, builds excluded (median of "
+        f"{k} runs)."
+    )
+    rep.line()
+    rep.table(
+        ["settings", "N = 10 wall [ms]", "N = 1 wall [ms]", "sweep solves [s]",
+         "sweep converged"],
+        tab,
+    )  # fmt: skip
+    rep.line(
+        f"Before / now: **{base['N10'].wall.median / last['N10'].wall.median:.1f}x** at "
+        f"N = 10, **{base['N1'].wall.median / last['N1'].wall.median:.1f}x** at N = 1, "
+        f"**{rs:.1f}x** over the sweep's solves. What each does: bound_push and bound_frac "
+        "are how far IPOPT moves the start (and the slacks of the inequality rows) into the "
+        "interior of the bounds, and a start closer to the given one saved iterations here; "
+        "the objective reaches 0 on a manifold of "
+        "grasps, where each barrier subproblem converges only linearly, so solving them "
+        "loosely saves iterations; MUMPS's own choice of ordering doubled the factor of the "
+        "synergy NLP at n_z = 10; and the 1-node start replaces most of the N-node "
+        "iterations by iterations of a problem N times smaller: the 1-node grasp spread "
+        "evenly over the nodes already solves the N-node problem (planes off or at the final "
+        "node), so the N-node stage only polishes it (iterations of the 1-node + the "
+        f"N-node stage on the tripod row: {stage_iterations(last['N10'].result)}). The "
+        "factor sizes are in 'Where the time goes'."
+    )
+    rep.line()
+    return out
+
+
+# -- 9. where the time goes ---------------------------------------------------------------------
+
+
+@contextmanager
+def c_stdout_to(path: Path):
+    """Redirect the process's file descriptor 1 (where IPOPT prints) to a file."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with open(path, "w") as f:
+        os.dup2(f.fileno(), 1)
+        try:
+            yield
+        finally:
+            sys.stdout.flush()
+            os.dup2(saved, 1)
+            os.close(saved)
 
 
 def ipopt_log(b: Bench, sc, extra: dict) -> dict:
-    """One solve with IPOPT's journal (level 6 + timing statistics) parsed."""
+    """One cold-started N-node solve with IPOPT's journal (level 6 + timing statistics) parsed.
+
+    Cold start (no 1-node stage) so that the journal shows one solve of the N-node
+    problem from no motion: its linear algebra per iteration.
+    """
+    opts = {**extra, "print_level": 6, "print_timing_statistics": "yes"}
+    prob = b.build(sc, opts, {"coarse_start": False})
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "ipopt.txt"
-        opts = {**extra, "output_file": str(path), "file_print_level": 6,
-                "print_timing_statistics": "yes"}  # fmt: skip
-        prob = b.build(sc, opts)
-        r, _, _ = b.solve_once(prob, sc)
+        with c_stdout_to(path):
+            r, _, _ = b.solve_once(prob, sc)
         text = path.read_text(errors="replace")
     factor = [int(x) for x in re.findall(r"INFO\(9\)\) = (\d+)", text)]
 
@@ -1078,9 +1215,17 @@ def bench_where(b: Bench, rep: Report, table: dict, sweep: dict) -> dict:
     inside = total - sum(fn.values())
     rows.append(["IPOPT itself (linear algebra, line search, ...)", "-", f"{inside * 1e3:.1f}",
                  "-", f"{inside / total:.0%}"])  # fmt: skip
+    first = s.result.info.get("stages", [])
+    split = "; ".join(
+        [f"1-node stage {st['solve_time_s'] * 1e3:.1f} ms ({st['iterations']} iterations)"
+         for st in first]
+        + [f"N-node stage {(total - sum(st['solve_time_s'] for st in first)) * 1e3:.1f} ms "
+           f"({s.iterations - sum(st['iterations'] for st in first)} iterations)"]
+    )  # fmt: skip
     rep.line(
         f"Tripod, {row_label(n_z)}, J1 + J2, N = 10, one solve of {total * 1e3:.0f} ms "
-        f"({s.iterations} iterations) after a build of {build.median:.2f} s (CasADi's timers):"
+        f"({s.iterations} iterations: {split}) after a build of {build.median:.2f} s "
+        f"(CasADi's timers, summed over the stages):"
     )
     rep.line()
     rep.table(["part", "calls", "wall [ms]", "per call [us]", "share"], rows)
@@ -1092,7 +1237,7 @@ def bench_where(b: Bench, rep: Report, table: dict, sweep: dict) -> dict:
     rep.line()
     rep.record("tripod target row", "share in IPOPT itself", "-", inside / total)
     logs = {}
-    for name, extra in (("defaults", {}), (PROPOSAL_TEXT, PROPOSAL)):
+    for name, extra in (("now", {}), ("mumps_pivot_order = 7 (before)", {"mumps_pivot_order": 7})):
         cases = [("n_z = 5", n_z), ("n_z = 10", 10), ("full", None)] if n_z else [("full", None)]
         for label, nz in cases[:1] if b.cfg.quick else cases:
             logs[(name, label)] = ipopt_log(b, b.scenario("tripod", nz, 10), extra)
@@ -1106,8 +1251,9 @@ def bench_where(b: Bench, rep: Report, table: dict, sweep: dict) -> dict:
                     f"{lg['factor_doubles']:.0f}", f"{lg['linear'] * 1e3:.0f}",
                     f"{lg['functions'] * 1e3:.0f}", f"{lg['overall'] * 1e3:.0f}"])  # fmt: skip
     rep.line(
-        "IPOPT's own account (its journal at level 6 with timing statistics, one solve each; "
-        "the journal slows a solve a little): the KKT factorizations (IPOPT factorizes again "
+        "IPOPT's own account (its journal at level 6 with timing statistics, one cold-started "
+        "N = 10 solve each, without the 1-node stage; the journal slows a solve a little): "
+        "the KKT factorizations (IPOPT factorizes again "
         "with a larger Hessian shift whenever the inertia is wrong, as it is at most "
         "iterations of this nonconvex problem), the size of MUMPS's factor, and the wall "
         "time of the linear-system solves against that of the function evaluations."
@@ -1139,30 +1285,27 @@ def bench_where(b: Bench, rep: Report, table: dict, sweep: dict) -> dict:
 def targets(b: Bench, rep: Report, res: dict) -> None:
     rep.section("Targets")
     cfg = b.cfg
-    T, G, P, S, A = res["table"], res["growth"], res["peer"], res["sweep"], res["ablations"]
-    prop_growth = res.get("proposal_growth") or {}
+    T, G, P, S = res["table"], res["growth"], res["peer"], res["sweep"]
+    before = (res.get("optimisations") or {}).get(STEPS[0][0])
     rows = []
 
-    def add(name, value, ok, pvalue="-", pok=None):
-        rows.append([name, value, verdict(ok), pvalue, verdict(pok) if pvalue != "-" else "-"])
+    def add(name, value, ok, was="-"):
+        rows.append([name, value, verdict(ok), was])
         rep.record(name, "verdict", "-", verdict(ok), value)
 
     n_z = 5 if b.has_synergies else None
     s10 = T["solves"].get(("tripod", n_z, "j1+j2"))
-    opt = (A.get("options") or {}).get("mumps_pivot_order = 0 (AMD)")
     if s10 is not None:
         add("solve, tripod n_z = 5, J1+J2, N = 10: <= 50 ms (median wall)",
             f"{ms(s10.wall)} ms (CPU {s10.cpu.median * 1e3:.0f} ms)", s10.wall.median <= 0.05,
-            f"{opt.wall.median * 1e3:.0f} ms" if opt else "-",
-            opt.wall.median <= 0.05 if opt else None)  # fmt: skip
+            f"{before['N10'].wall.median * 1e3:.0f} ms" if before else "-")  # fmt: skip
     g1 = G["data"].get((n_z, 1))
     if g1 is not None:
         s1 = g1[1]
-        p1 = prop_growth.get((n_z, 1))
         add("solve, tripod n_z = 5, J1+J2, N = 1: <= 10 ms",
-            f"{ms(s1.wall)} ms (CPU {s1.cpu.median * 1e3:.0f} ms)", s1.wall.median <= 0.01,
-            f"{p1[1].wall.median * 1e3:.0f} ms" if p1 else "-",
-            p1[1].wall.median <= 0.01 if p1 else None)  # fmt: skip
+            f"{ms(s1.wall)} ms (CPU {s1.cpu.median * 1e3:.0f} ms; {s1.iterations} iterations)",
+            s1.wall.median <= 0.01,
+            f"{before['N1'].wall.median * 1e3:.0f} ms" if before else "-")  # fmt: skip
     worst = max(T["builds"].items(), key=lambda kv: kv[1].median)
     big = max(cfg.nodes)
     at_big = [G["data"][(m, big)][0].median for m in (n_z, None) if (m, big) in G["data"]]
@@ -1174,30 +1317,20 @@ def targets(b: Bench, rep: Report, res: dict) -> None:
     )
     name = "whole sweep (Tables 1 + 2), 1 job: <= 15 s"
     if ("now", 1) in S:
-        now, amd = S[("now", 1)], S.get((PROPOSAL_TEXT, 1))
-        both = S.get((list(SWEEP_VARIANTS)[2], 1))
+        now, old = S[("now", 1)], S.get((SWEEP_BEFORE, 1))
         add(name, f"{now['wall'].median:.1f} s ({now['rows']} rows, {now['converged']} "
             f"converged; CPU {now['cpu'].median:.1f} s; solves {now['solve']:.1f} s, "
             f"grasp analysis {now['analysis']:.1f} s)",
             now["wall"].median <= 15,
-            f"P1: {amd['wall'].median:.1f} s; P1 + P2: {both['wall'].median:.1f} s "
-            f"(CPU {both['cpu'].median:.1f} s, {both['converged']} converged)"
-            if amd and both else "-",
-            both["wall"].median <= 15 if both else None)  # fmt: skip
+            f"{old['wall'].median:.1f} s ({old['converged']} conv.)" if old else "-")  # fmt: skip
     else:
         add(name, "not run (--quick)", None)
     key = (n_z, "solve wall", "N = 10 ... 80")
     if key in G["fits"]:
-        pa = None
-        if prop_growth:
-            Ns = sorted(n for (m, n) in prop_growth if m == n_z and n >= 10)
-            pa = loglog_slope(Ns, [prop_growth[(n_z, n)][1].wall.median for n in Ns])
         add(
             "growth: exponent of solve time, N = 10 ... 80: <= 1.2",
             f"{G['fits'][key]:.2f}",
             G["fits"][key] <= 1.2,
-            f"{pa:.2f}" if pa is not None else "-",
-            pa <= 1.2 if pa is not None else None,
         )
     else:
         add(
@@ -1231,14 +1364,12 @@ def targets(b: Bench, rep: Report, res: dict) -> None:
             ok,
         )
     rep.line(
-        "Measured now, on this machine (medians; see the sections below). The last two "
-        "columns: the same target with the proposals, measured in this run with pingrasp's "
-        f"code unchanged: **P1**, {PROPOSAL_TEXT} (passed as `SolverOptions(extra=...)`); "
-        "**P2**, the sweep's grasp analysis without its L-infinity hull "
-        "(`analyse_result(..., compute_linf=False)`)."
+        "Measured now, on this machine (medians; see the sections below). The last column: "
+        "the same figure with the settings of before the optimisations (IPOPT's defaults, "
+        "cold starts; see 'Optimisations'), measured in this run."
     )
     rep.line()
-    rep.table(["target", "measured", "verdict", "with the proposals", "verdict"], rows)
+    rep.table(["target", "measured", "verdict", "before (same run)"], rows)
 
 
 # -- main ---------------------------------------------------------------------------------------
@@ -1253,6 +1384,7 @@ ORDER = [
     "Kinematics",
     "Peer: SciPy SLSQP",
     "Sweep of Tables 1 and 2",
+    "Optimisations",
     "Ablations",
 ]
 
@@ -1312,13 +1444,9 @@ def main(argv=None) -> int:
     res["kinematics"] = step("kinematics", bench_kinematics, b, rep)
     res["peer"] = step("peer (SLSQP)", bench_peer, b, rep)
     res["sweep"] = step("sweep", bench_sweep, b, rep)
+    res["optimisations"] = step("optimisations", bench_optimisations, b, rep)
     res["ablations"] = step("ablations", bench_ablations, b, rep, res["table"])
     res["where"] = step("where the time goes", bench_where, b, rep, res["table"], res["sweep"])
-    if not quick:
-        res["proposal_growth"] = step(
-            "growth with the proposal", bench_growth, b, rep, PROPOSAL,
-            [5] if b.has_synergies else [None],
-        )  # fmt: skip
     targets(b, rep, res)
     elapsed = time.perf_counter() - t0
     cpu = cpu_info()

@@ -48,6 +48,12 @@ class GraspObject:
 
     kind: ClassVar[str] = ""
     dim_names: ClassVar[tuple[str, ...]] = ()
+    # True when J1 = J2 = 0 at a contact makes the finger and the object touch with
+    # opposite normals at a point where the object's surface is smooth (J2's d is
+    # its normal there): then the common tangent plane separates the two convex
+    # bodies and the contact digit needs no non-interpenetration constraint
+    # (GraspProblem drops its tangent-plane rows under J1 + J2)
+    tangent_at_closure: ClassVar[bool] = True
 
     def __post_init__(self):
         self.position = np.asarray(self.position, dtype=float).reshape(3)
@@ -268,6 +274,9 @@ class Box(GraspObject):
     size_y: float = 0.06
     size_z: float = 0.06
     kind: ClassVar[str] = "box"
+    # near an edge d turns round it while the face stays flat: J1 = J2 = 0 there
+    # admits a digit tilted into the face, so its tangent-plane rows stay
+    tangent_at_closure: ClassVar[bool] = False
     dim_names: ClassVar[tuple[str, ...]] = ("size_x", "size_y", "size_z")
 
     @classmethod

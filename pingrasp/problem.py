@@ -70,7 +70,21 @@ class ReachBounds:
 
 @dataclass
 class SolverOptions:
-    """IPOPT settings: one configuration for every solve of a sweep."""
+    """IPOPT settings: one configuration for every solve of a sweep.
+
+    Besides the tolerances, four IPOPT options that benchmarks/run.py measured
+    on this problem (docs/benchmarks.md, "Optimisations"): the interior-point
+    start close to the bounds (``bound_push``, ``bound_frac``; IPOPT's default
+    1e-2 moves q_0's joints at their limits into the interior), barrier
+    subproblems solved loosely (``barrier_tol_factor``; the objective reaches 0
+    on a manifold of grasps, where a barrier subproblem converges only
+    linearly), and MUMPS with the AMD ordering (``mumps_pivot_order = 0``; its
+    default ordering doubles the factor of the synergy NLP at n_z = 10).
+    ``coarse_start``: a problem with N > 1 nodes and no given start first
+    solves the 1-node problem and starts from that grasp, spread evenly over
+    the N nodes (see :meth:`GraspProblem.solve`); ``warm_mu_init`` is IPOPT's
+    initial barrier parameter for a solve from such a start.
+    """
 
     tol: float = 1e-10
     acceptable_tol: float = 1e-8
@@ -81,17 +95,30 @@ class SolverOptions:
     max_iter: int = 1000
     print_level: int = 0
     linear_solver: str = "mumps"
+    bound_push: float = 1e-6
+    bound_frac: float = 1e-6
+    barrier_tol_factor: float = 1000.0
+    mumps_pivot_order: int = 0
+    coarse_start: bool = True
+    warm_mu_init: float = 1e-9
     extra: dict = field(default_factory=dict)
 
-    def ipopt(self, planes: bool = False) -> dict:
+    def ipopt(self, planes: bool = False, warm: bool = False) -> dict:
         opts = {
             "tol": self.tol_planes if planes else self.tol,
             "acceptable_tol": self.acceptable_tol_planes if planes else self.acceptable_tol,
             "max_iter": self.max_iter,
             "print_level": self.print_level,
             "linear_solver": self.linear_solver,
+            "bound_push": self.bound_push,
+            "bound_frac": self.bound_frac,
+            "barrier_tol_factor": self.barrier_tol_factor,
             "sb": "yes",
         }
+        if self.linear_solver == "mumps":
+            opts["mumps_pivot_order"] = self.mumps_pivot_order
+        if warm:
+            opts["mu_init"] = self.warm_mu_init
         opts.update(self.extra)
         return opts
 
@@ -155,6 +182,17 @@ class GraspProblem:
         self.kin = SymbolicKinematics(hand.model)
         self._qidx = self._joint_q_indices()
         self._build()
+        # IPOPT's statistics of every stage of the last solve (solver.stats()), in order
+        self.solve_stats: list[dict] = []
+        # the 1-node problem whose grasp starts a solve over N > 1 nodes (see solve)
+        self._coarse = None
+        if self.nodes > 1 and self.options.coarse_start:
+            coarse_planes = "off" if self.planes == "off" else "final"
+            self._coarse = GraspProblem(
+                hand, object_type, contacts, synergies=synergies, n_z=n_z, nodes=1,
+                objective=objective, bounds=self.bounds, options=self.options,
+                non_penetration=coarse_planes, planes=coarse_planes,
+            )  # fmt: skip
         self.build_time = time.perf_counter() - t0
 
     def _check_n_z(self, n_z) -> int:
@@ -292,15 +330,36 @@ class GraspProblem:
         self._lbg, self._ubg = np.concatenate(self._lbg), np.concatenate(self._ubg)
         del self._xs, self._gs
         self._nlp = {"x": x, "p": P, "f": J1 + w2 * J2, "g": g}
+        self._derivatives = None
         self.solver = self._nlpsol(planes=False)
-        self._solver_planes = self._nlpsol(planes=True) if self.separation is not None else None
+        # the other solvers differ in IPOPT options only and share the first's
+        # derivative functions (generating them is most of a build)
+        self._solvers = {(False, False): self.solver}
+        variants = [(False, True)]
+        if self.separation is not None:
+            variants += [(True, False), (True, True)]
+        for planes, warm in variants:
+            self._solvers[planes, warm] = self._nlpsol(planes, warm)
+        self._solver_planes = self._solvers.get((True, False))
         self._evaluate = ca.Function(
             "evaluate", [x, P], [J1, J2, ca.horzcat(*points), ca.horzcat(*normals)]
         )
 
-    def _nlpsol(self, planes: bool) -> ca.Function:
-        opts = {"ipopt": self.options.ipopt(planes), "print_time": False}
-        return ca.nlpsol("grasp", "ipopt", self._nlp, opts)
+    def _nlpsol(self, planes: bool, warm: bool = False) -> ca.Function:
+        opts = {"ipopt": self.options.ipopt(planes, warm), "print_time": False}
+        if self._derivatives is not None:
+            opts.update(self._derivatives)
+        solver = ca.nlpsol("grasp", "ipopt", self._nlp, opts)
+        if self._derivatives is None:
+            self._derivatives = {
+                key: solver.get_function(name)
+                for key, name in (
+                    ("grad_f", "nlp_grad_f"),
+                    ("jac_g", "nlp_jac_g"),
+                    ("hess_lag", "nlp_hess_l"),
+                )
+            }
+        return solver
 
     def _coordination(self, q) -> None:
         """Finger coordination of the full model (spec [coordination]) at one node."""
@@ -394,7 +453,9 @@ class GraspProblem:
         # constraint there sits at the solution with a zero multiplier (no strict
         # complementarity) and stalled IPOPT on half the rows; with J1 alone the
         # tangent planes are needed and kept.
-        if non_penetration == "off" or objective == "j1+j2":
+        if non_penetration == "off" or (
+            objective == "j1+j2" and self.object_type.tangent_at_closure
+        ):
             for rows in self._tangent_rows:
                 lbg[rows] = -np.inf
                 ubg[rows] = np.inf
@@ -413,12 +474,25 @@ class GraspProblem:
         """Solve for one object and initial configuration; ``x0`` warm-starts the unknowns.
 
         ``n_z``, ``objective`` and ``non_penetration`` default to the constructor's.
-        With non-interpenetration and no ``x0`` the solve has two stages, the same
-        rule for every solve: the grasp without the planes (which converges
-        reliably from a cold start), then with them, from that grasp and planes
-        placed along its trajectory.  A cold start with the planes wanders (the
-        planes of a reaching hand are far from those of the grasp) and failed on
-        half of the paper's rows.
+        Without ``x0`` the start is built, by the same rule for every solve:
+
+        * N > 1 nodes (and ``SolverOptions.coarse_start``): first the 1-node
+          problem (the same grasp with one step), then the N-node problem from
+          that grasp spread evenly over the nodes (:meth:`_lift`), which already
+          is a solution when the planes are off or at the final node only, so
+          IPOPT starts with a small barrier parameter and only polishes it.  If
+          the 1-node grasp does not converge, a cold start follows.
+        * a cold start (N = 1, or the fallback): no motion, contacts facing the
+          object.  With non-interpenetration it has two stages: the grasp without
+          the planes (which converges reliably from a cold start), then with
+          them, from that grasp and planes placed along its trajectory.  A cold
+          start with the planes wanders (the planes of a reaching hand are far
+          from those of the grasp) and failed on half of the paper's rows.
+
+        The result's ``iterations`` and ``solve_time`` are the sums over the
+        stages; ``info["stages"]`` has a summary of each earlier stage and
+        ``info["start"]`` says how the last one started ("1 node", "cold",
+        "given").
         """
         if not isinstance(obj, self.object_type):
             raise ScenarioError(
@@ -439,21 +513,79 @@ class GraspProblem:
         elif n_z is not None:
             raise ScenarioError("n_z was given but this is the full-joint model")
         q0 = self.check_q0(q0)
-        p = np.concatenate([obj.params(), q0, [1.0 if objective == "j1+j2" else 0.0]])
+        self.solve_stats = []
+        if x0 is not None:
+            x0 = np.asarray(x0, dtype=float).ravel()
+            if x0.shape != (self._nx,):
+                raise ScenarioError(
+                    f"x0 must have {self._nx} entries (this NLP's unknowns), got {x0.shape}"
+                )
+            return self._run(obj, q0, x0, n_z, objective, mode, "given", [])
         stages = []
-        if x0 is None:
-            x0 = self.initial_guess(obj, q0)
-            if mode != "off":
-                first = self.solve(obj, q0, n_z=n_z, objective=objective, non_penetration="off")
-                x0 = first.x.copy()
-                self._guess_planes(x0, obj, first.trajectory)
-                stages.append(first.summary())
+        if self._coarse is not None:
+            coarse = self._coarse.solve(
+                obj, q0, n_z=n_z, objective=objective,
+                non_penetration="off" if mode == "off" else "final",
+            )  # fmt: skip
+            stages += coarse.info["stages"] + [dict(coarse.summary(), stage="1 node")]
+            self.solve_stats += self._coarse.solve_stats
+            if coarse.converged:
+                x0 = self._lift(coarse, obj, q0)
+                return self._run(obj, q0, x0, n_z, objective, mode, "1 node", stages)
+            # the 1-node grasp did not converge: a cold start (its time still counts)
+        x0 = self.initial_guess(obj, q0)
+        if mode != "off":
+            first = self._run(obj, q0, x0, n_z, objective, "off", "cold", [])
+            x0 = first.x.copy()
+            self._guess_planes(x0, obj, first.trajectory)
+            stages.append(dict(first.summary(), stage="without planes"))
+        return self._run(obj, q0, x0, n_z, objective, mode, "cold", stages)
+
+    def _lift(self, coarse: GraspResult, obj: GraspObject, q0: np.ndarray) -> np.ndarray:
+        """The 1-node grasp spread evenly over the N nodes: a start that is already a grasp.
+
+        Node n is q_0 (+) (n / N) u_1 with u_1 the 1-node increment: the wrist
+        moves along the screw exp(n w_1 / N), the joints linearly, every step is
+        u_1 / N.  This is feasible for the N-node problem whenever u_1 is for the
+        1-node one: the step bounds are the totals divided by N, the joint limits
+        hold on the segment between two postures within them, and the final
+        posture, contacts and final-node planes are those of the 1-node grasp.
+        """
+        N, na, nq = self.nodes, self.n_a, self.hand.model.nq
+        ow, oa, _ = self._coarse._layout[0]
+        w1, a1 = coarse.x[ow : ow + 6], coarse.x[oa : oa + na]
+        v = np.r_[w1, a1 if self.S is None else self.S @ a1]
+        x0 = np.zeros(self._nx)
+        traj = [q0]
+        for n, (ow, oa, oq) in enumerate(self._layout, start=1):
+            x0[ow : ow + 6] = w1 / N
+            x0[oa : oa + na] = a1 / N
+            x0[oq : oq + nq] = pin.integrate(self.hand.model, q0, v * (n / N))
+            traj.append(x0[oq : oq + nq])
+        n_xi = 2 * len(self.surfaces)
+        c = self._coarse._xi_offset
+        x0[self._xi_offset : self._xi_offset + n_xi] = coarse.x[c : c + n_xi]
+        self._guess_planes(x0, obj, np.vstack(traj))
+        final = {prim.name: off for _, prim, off, _ in self._coarse._planes}
+        for node, prim, off, _ in self._planes:
+            if node == N and prim.name in final:
+                x0[off : off + 4] = coarse.x[final[prim.name] : final[prim.name] + 4]
+        return x0
+
+    def _run(self, obj, q0, x0, n_z, objective, mode, start, stages) -> GraspResult:
+        """One IPOPT solve from x0; ``stages``: the summaries of the solves before it."""
+        p = np.concatenate([obj.params(), q0, [1.0 if objective == "j1+j2" else 0.0]])
         lbx, ubx, lbg, ubg = self._bounds_for(n_z, objective, mode, x0)
-        solver = self.solver if mode == "off" else self._solver_planes
+        # a start that already is a grasp (the spread 1-node one) needs no large
+        # initial barrier parameter; "all" adds planes at nodes the 1-node grasp
+        # knows nothing of, so it starts those like a cold start
+        warm = start == "1 node" and mode != "all"
+        solver = self._solvers[mode != "off", warm]
         t0 = time.perf_counter()
         sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         wall = time.perf_counter() - t0 + sum(st["solve_time_s"] for st in stages)
         stats = solver.stats()
+        self.solve_stats.append(stats)
         x = np.array(sol["x"]).ravel()
         J1, J2, pts, nrm = (np.array(v) for v in self._evaluate(x, p))
         J1, J2 = float(J1.item()), float(J2.item())
@@ -502,8 +634,9 @@ class GraspProblem:
             x=x,
             info={
                 "bounds": asdict(self.bounds),
-                "solver": self.options.ipopt(planes=mode != "off"),
+                "solver": self.options.ipopt(planes=mode != "off", warm=warm),
                 "non_penetration": mode,
+                "start": start,
                 "stages": stages,
             },
         )

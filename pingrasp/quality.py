@@ -460,12 +460,14 @@ def analyse_grasp(
         Coulomb friction coefficient, ``mu >= 0``.
     m : int, default 8
         Friction-cone edges per contact, ``m >= 3``.
-    compute_linf : bool, default True, keyword-only
+    compute_linf : bool or "if_closure", default True, keyword-only
         If False, skip the L-infinity GWS (its fields are NaN and the size
-        guard does not apply).  The L-infinity hull dominates the cost: for
-        ``m = 8`` roughly 0.4 s for 3 contacts, 5 s for 4, 50 s for 5 (the
-        6-D hull of ``(m + 1)^nc`` points has very many facets), against
-        milliseconds for L1.
+        guard does not apply).  ``"if_closure"``: only when the L1 test finds
+        force closure; otherwise ``epsilon_linf`` is 0.0, as it would be (no
+        force closure), and the L-infinity volume and signed epsilon are NaN.
+        The L-infinity hull dominates the cost: for ``m = 8`` roughly 0.4 s
+        for 3 contacts, 5 s for 4, 50 s for 5 (the 6-D hull of ``(m + 1)^nc``
+        points has very many facets), against milliseconds for L1.
 
     Returns
     -------
@@ -492,18 +494,23 @@ def analyse_grasp(
     sets = _wrench_sets(p, n, c, L, mu, m)
     nc, k = sets.shape[:2]
     n_sum = (k + 1) ** nc
+    if compute_linf not in (True, False, "if_closure"):
+        raise ValueError(f"compute_linf must be True, False or 'if_closure', got {compute_linf!r}")
+    l1 = _hull_metrics(sets.reshape(-1, 6))
+    skip_open = compute_linf == "if_closure" and not l1.origin_inside
+    compute_linf = bool(compute_linf) and not skip_open
     if compute_linf and n_sum > MAX_MINKOWSKI_POINTS:
         raise ValueError(
             f"L-infinity GWS of {nc} contacts with {k} primitive wrenches each needs "
             f"{k + 1}^{nc} = {n_sum} Minkowski-sum points (> {MAX_MINKOWSKI_POINTS}); "
             "use fewer contacts or cone edges m"
         )
-    l1 = _hull_metrics(sets.reshape(-1, 6))
     if compute_linf:
         linf = _hull_metrics(_minkowski_with_zero(sets))
         eps_linf = linf.signed_epsilon if l1.origin_inside and linf.origin_inside else 0.0
     else:
-        linf, eps_linf = _HullMetrics(math.nan, math.nan, False), math.nan
+        linf = _HullMetrics(math.nan, math.nan, False)
+        eps_linf = 0.0 if skip_open else math.nan
     return GraspQuality(
         force_closure=l1.origin_inside,
         epsilon_l1=l1.signed_epsilon if l1.origin_inside else 0.0,

@@ -328,6 +328,16 @@ def _dataclass_from(cls, values: dict, where: str):
         raise ScenarioError(f"{where}: {exc}") from None
     for f in fields(obj):
         v = getattr(obj, f.name)
+        default = getattr(cls(), f.name)
+        if isinstance(default, bool) and not isinstance(v, bool):
+            raise ScenarioError(f"{where} {f.name} must be true or false, got {v!r}")
+        if isinstance(default, float) and (isinstance(v, bool) or not isinstance(v, (int, float))):
+            raise ScenarioError(f"{where} {f.name} must be a number, got {v!r}")
+        if type(default) is int and type(v) is not int:
+            raise ScenarioError(f"{where} {f.name} must be a whole number, got {v!r}")
+        if isinstance(v, int) and not isinstance(v, bool) and isinstance(default, float):
+            v = float(v)
+            setattr(obj, f.name, v)
         if isinstance(v, float) and not (np.isfinite(v) and v > 0) and f.name != "extra":
             raise ScenarioError(f"{where} {f.name} must be a positive number, got {v}")
     return obj

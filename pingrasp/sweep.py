@@ -197,7 +197,7 @@ def analyse_result(
     mu: float = QUALITY["mu"],
     m: int = QUALITY["edges"],
     normals: str = QUALITY["normals"],
-    compute_linf: bool = True,
+    compute_linf: bool | str = True,
 ) -> dict:
     """Force closure, epsilon (L1, L-infinity) and GWS volumes of a result's grasp.
 
@@ -209,7 +209,9 @@ def analyse_result(
     (``"object"``: the object surface's inward normals at the points instead; they
     agree when J2 = 0).  Torques about the object's centre divided by its
     characteristic length L [m].  The L-infinity hull is skipped (NaN fields) when
-    ``compute_linf`` is False or its Minkowski sum would be too large.
+    ``compute_linf`` is False or its Minkowski sum would be too large, and with
+    ``compute_linf="if_closure"`` when the grasp is not in force closure (then
+    ``epsilon_linf`` is 0.0, the value it has without force closure).
 
     Returns :meth:`GraspQuality.to_dict` plus ``normals``, ``char_length_name``,
     ``object`` (a description), ``normal_angle_max_deg`` (largest angle between the
@@ -245,8 +247,10 @@ def analyse_result(
         obj.characteristic_length,
         mu=mu,
         m=m,
-        compute_linf=skipped is None,
+        compute_linf=compute_linf if skipped is None else False,
     )
+    if skipped is None and compute_linf == "if_closure" and not q.force_closure:
+        skipped = "no force closure"
     out = q.to_dict()
     out.update(
         normals=normals,
@@ -265,7 +269,12 @@ QUALITY_FIELDS = ("force_closure", "epsilon_l1", "epsilon_linf", "gws_volume_l1"
 def _quality_columns(result) -> dict:
     """The row's grasp analysis: ``quality`` (all of it) and the table's fields at top level."""
     try:
-        q = analyse_result(result, mu=QUALITY["mu"], m=QUALITY["edges"], normals=QUALITY["normals"])
+        # epsilon Linf is 0 without force closure: its hull (most of the analysis
+        # time) is computed only for the rows in force closure
+        q = analyse_result(
+            result, mu=QUALITY["mu"], m=QUALITY["edges"], normals=QUALITY["normals"],
+            compute_linf="if_closure",
+        )  # fmt: skip
     except ValueError as exc:  # e.g. no contacts: the row says so, the sweep goes on
         return {"quality": {"error": str(exc)}, **{f: None for f in QUALITY_FIELDS}}
     result.quality = q

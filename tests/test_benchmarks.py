@@ -22,6 +22,7 @@ SECTIONS = (
     "Kinematics",
     "Peer: SciPy SLSQP",
     "Sweep of Tables 1 and 2",
+    "Optimisations",
     "Ablations",
 )
 

@@ -92,7 +92,12 @@ def test_constrained_grasps_converge_without_penetration(solver, with_santello, 
     v = r.verification
     assert v["max_penetration"] <= 1e-4, v["penetrating_links"]
     assert v["max_contact_gap"] <= 1e-6
-    assert r.info["non_penetration"] == "final" and len(r.info["stages"]) == 1
+    assert r.info["non_penetration"] == "final"
+    # N = 10: the 1-node grasp (itself without, then with planes), then the N-node one from it
+    assert r.info["start"] == "1 node"
+    assert [st["stage"] for st in r.info["stages"]] == ["without planes", "1 node"]
+    assert r.iterations > sum(st["iterations"] for st in r.info["stages"])
+    assert r.solve_time > sum(st["solve_time_s"] for st in r.info["stages"])
 
 
 def test_the_paper_problem_penetrates_where_the_constrained_one_does_not(solver, with_santello):

@@ -132,3 +132,57 @@ def test_bad_input_is_a_clear_error(solver, with_santello):
     out = hand.configuration(np.clip(hand.upper + 0.5, None, 10))
     with pytest.raises(ScenarioError, match="violates the limits of joint"):
         prob.solve(Sphere(), out)
+
+
+def test_the_spread_1_node_grasp_is_a_feasible_grasp_of_the_N_node_problem(solver, with_santello):
+    """The start of an N-node solve (problem._lift) solves the N-node problem already."""
+    import casadi as ca
+
+    sc = Scenario.load("tripod").replace(n_z=5, objective="j1+j2")
+    prob = solver.problem(sc)
+    obj, q0 = sc.make_object(), sc.initial_configuration(prob.hand, prob.synergies)
+    coarse = prob._coarse.solve(obj, q0, n_z=5, objective="j1+j2")
+    assert coarse.converged and coarse.nodes == 1
+    x0 = prob._lift(coarse, obj, q0)
+    p = np.concatenate([obj.params(), q0, [1.0]])
+    g = np.array(ca.Function("g", [prob._nlp["x"], prob._nlp["p"]], [prob._nlp["g"]])(x0, p))
+    lbx, ubx, lbg, ubg = prob._bounds_for(5, "j1+j2", "off", x0)
+    assert np.all(x0 >= lbx - 1e-12) and np.all(x0 <= ubx + 1e-12)
+    assert np.all(g.ravel() >= lbg - 1e-12) and np.all(g.ravel() <= ubg + 1e-12)
+    J1, J2, points, _ = prob._evaluate(x0, p)
+    assert float(J1) == pytest.approx(coarse.J1, abs=1e-15)
+    assert float(J2) == pytest.approx(coarse.J2, abs=1e-12)
+    np.testing.assert_allclose(np.array(points).T, coarse.contact_points, atol=1e-12)
+
+
+def test_coarse_and_cold_starts_both_grasp_and_say_which_they_were(solver, with_santello):
+    import dataclasses
+
+    sc = Scenario.load("prismatic").replace(n_z=5, objective="j1+j2")
+    cold = sc.replace(solver=dataclasses.replace(sc.solver, coarse_start=False))
+    r, rc = solver.solve(sc), solver.solve(cold)
+    _check_converged(r)
+    _check_converged(rc)
+    assert r.info["start"] == "1 node" and [s["stage"] for s in r.info["stages"]] == ["1 node"]
+    assert r.info["stages"][0]["nodes"] == 1 and r.info["stages"][0]["converged"]
+    assert r.iterations > r.info["stages"][0]["iterations"]
+    assert rc.info["start"] == "cold" and rc.info["stages"] == []
+    assert solver.problem(cold)._coarse is None
+    prob = solver.problem(sc)
+    assert len(prob.solve_stats) == 2  # one IPOPT run per stage
+    q0 = sc.initial_configuration(prob.hand, prob.synergies)
+    with pytest.raises(ScenarioError, match="x0 must have"):
+        prob.solve(sc.make_object(), q0, np.zeros(3))
+    given = prob.solve(sc.make_object(), q0, r.x)
+    assert given.info["start"] == "given" and given.converged
+
+
+def test_planes_at_every_node_keep_the_whole_reach_out_of_the_object(solver):
+    from pingrasp.verify import link_distances
+
+    sc = Scenario.load("tripod").replace(model="full", objective="j1+j2", non_penetration="all")
+    r = solver.solve(sc)
+    _check_converged(r)
+    hand, obj = solver.hand(sc), sc.make_object()
+    for q in r.trajectory[1:]:
+        assert min(link_distances(hand, q, obj).values()) >= -1e-4

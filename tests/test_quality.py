@@ -413,6 +413,20 @@ def test_compute_linf_false_leaves_nan():
     assert math.isnan(q.epsilon_linf) and math.isnan(q.gws_volume_linf)
 
 
+def test_compute_linf_if_closure_computes_it_only_in_force_closure():
+    p, n = TRIPOD
+    full = analyse_grasp(p, n, CENTER, RADIUS)
+    q = analyse_grasp(p, n, CENTER, RADIUS, compute_linf="if_closure")
+    assert q == full
+    p, n = equator([0.0, 180.0])
+    open_ = analyse_grasp(p, n, CENTER, RADIUS, compute_linf="if_closure")
+    assert not open_.force_closure and open_.epsilon_linf == 0.0
+    assert math.isnan(open_.gws_volume_linf) and math.isnan(open_.epsilon_linf_signed)
+    assert open_.epsilon_l1 == analyse_grasp(p, n, CENTER, RADIUS).epsilon_l1
+    with pytest.raises(ValueError, match="compute_linf"):
+        analyse_grasp(p, n, CENTER, RADIUS, compute_linf="sometimes")
+
+
 def test_minkowski_guard():
     p, n = sphere_contacts(np.random.default_rng(0).normal(size=(6, 3)))
     assert 9**6 > MAX_MINKOWSKI_POINTS

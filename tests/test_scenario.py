@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from pingrasp.exceptions import ScenarioError, SynergyError
+from pingrasp.problem import SolverOptions
 from pingrasp.scenario import Scenario, Solver, resolve_scenario_path, solve
 
 
@@ -102,3 +103,26 @@ def test_initial_configuration_places_the_wrist():
     q0 = sc.initial_configuration(hand)
     np.testing.assert_allclose(q0[:3], sc.wrist_position)
     np.testing.assert_allclose(hand.joint_coordinates(q0), hand.rest_posture(), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "setting, message",
+    [
+        ('coarse_start = "no"', "coarse_start must be true or false"),
+        ('tol = "tight"', "tol must be a number"),
+        ("max_iter = 10.5", "max_iter must be a whole number"),
+        ("bound_push = 0", "bound_push must be a positive number"),
+        ("warm_mu = 1e-9", "unknown key"),
+    ],
+)
+def test_bad_solver_settings(tmp_path, setting, message):
+    text = BASE.format(extra="", radius="0.03") + f"\n[solver]\n{setting}\n"
+    with pytest.raises(ScenarioError, match=message):
+        Scenario.load(_write(tmp_path, text))
+
+
+def test_solver_settings_are_read():
+    from pingrasp.scenario import _dataclass_from
+
+    opts = _dataclass_from(SolverOptions, {"tol": 1, "coarse_start": False}, "[solver]")
+    assert opts.tol == 1.0 and isinstance(opts.tol, float) and opts.coarse_start is False

@@ -3,12 +3,13 @@
 Both ship with non_penetration = "final" (the default for new scenarios), so coal must
 find no hand link deeper than 1e-4 m inside the object, and every contact closed.
 
-The box's J1 + J2 grasps are expected to fail (see docs/results.md, "The box"):
-Box.centre_direction turns the "normal" round edges within a band where the face is
-flat, so J1 = J2 = 0 there leaves the contact digit tilted into the face, and the
-contact digits carry no non-penetration rows under J1 + J2 (problem.py).  The tests
-run (the full model; the synergy solve takes a minute to fail and is not run) so that
-a fix shows up as XPASS.
+The box keeps its contact digits' tangent-plane rows under J1 + J2 (Box.tangent_at_closure
+is False: Box.centre_direction turns the "normal" round edges within a band where the
+face is flat, so J1 = J2 = 0 there alone would admit a digit tilted into the face).  With
+them the full model's grasp converges without penetration; the synergy grasp at n_z = 15
+still does not (Restoration_Failed at J1 ~ 1e-8 m^2, see docs/results.md, "The box"): its
+test is an expected failure, not run (it takes seconds to fail), so that a fix shows up
+only when it is run by hand with --runxfail.
 """
 
 from __future__ import annotations
@@ -24,13 +25,15 @@ from pingrasp.sweep import analyse_result
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = {"box": Box, "capsule": Capsule}
 BOX_FAILS = (
-    "Box J2 band: J1 = J2 = 0 with a contact digit tilted into a flat face (coal finds it "
-    "penetrating), or no convergence; see docs/results.md, 'The box'"
+    "Box, synergy model n_z = 15, J1 + J2 with the tangent-plane rows: IPOPT's restoration "
+    "fails at J1 ~ 1e-8 m^2; see docs/results.md, 'The box'"
 )
 
 
-def _grasps(run_box: bool = True):
-    box = pytest.param("box", marks=pytest.mark.xfail(reason=BOX_FAILS, strict=False, run=run_box))
+def _grasps(box_fails: bool = False):
+    if not box_fails:
+        return ["box", "capsule"]
+    box = pytest.param("box", marks=pytest.mark.xfail(reason=BOX_FAILS, strict=False, run=False))
     return [box, "capsule"]
 
 
@@ -57,7 +60,7 @@ def _check(r):
     assert q["n_contacts"] == 3 and q["normal_angle_max_deg"] < 1.0  # J2 = 0: normals agree
 
 
-@pytest.mark.parametrize("name", _grasps(run_box=False))
+@pytest.mark.parametrize("name", _grasps(box_fails=True))
 def test_synergy_grasp_converges(solver, with_santello, name):
     r = solver.solve(Scenario.load(name).replace(n_z=15, objective="j1+j2"))
     assert r.model == "synergy" and r.n_z == 15
