@@ -4,7 +4,8 @@
                                 [--sweeps paper non_penetration objects]
 
 Sweeps (pingrasp/sweep.py; one solver configuration for every row, every row
-cold-started from its scenario's initial posture):
+started from its scenario's initial posture by the same rule, docs/formulation.md,
+"How a solve starts"):
 
 * ``paper``: both grasps (prismatic, tripod) for n_z = 15 ... 1 and the full joint
   model, each with J1+J2 and with J1 only (64 rows), as the scenario files say:
@@ -444,10 +445,13 @@ def sweep_header(name: str, rows: list[dict], summary: dict) -> str:
 def results_section(runs: dict, summaries: dict, diag: dict, notes: list[str]) -> str:
     parts = [
         "One solver configuration for every row of every sweep, no tuning per row; every "
-        "row cold-starts from its scenario's initial posture (with the constraints on, the "
-        "same two-stage rule for every row: the grasp without the planes, then with them "
-        "from it; `pingrasp/problem.py`). Row files and full results of the last run are "
-        "in the git-ignored `out/results/<sweep>/`.\n"
+        "row starts from its scenario's initial posture by the same rule, independently of "
+        "the other rows (`GraspProblem.solve`: the 1-node grasp first, from no motion, then "
+        "the N = 10 problem from it spread over the nodes; with the constraints on, the "
+        "1-node grasp is itself solved without the planes first, then with them; "
+        "docs/formulation.md, 'How a solve starts'). Iterations and solve times are summed "
+        "over the stages. Row files and full results of the last run are in the git-ignored "
+        "`out/results/<sweep>/`.\n"
     ]
     if "paper" in runs:
         parts += ["## Comparison with the paper, row by row\n"]

@@ -22,7 +22,7 @@
    derived basis and with Santello's, both run here with the same code (rows in
    docs/synergies/sweep-derived/ and sweep-santello/; an interrupted run resumes;
    ``--santello-rows DIR`` reads Santello rows made elsewhere, e.g.
-   docs/results/rows, instead).
+   out/results/paper/rows (made by docs/make_results.py), instead).
 
 Writes docs/synergies.md (all of it: the prose is generated with the numbers),
 docs/synergies/variance.csv, capture.csv, angles.csv, sweep.csv and the plot
@@ -425,7 +425,8 @@ def write_md(hands, santello: Path, var_md, cap_md, ang_md, sweep_md, verdict) -
             "rest posture; see the docstring of `pingrasp.derive`). Every grasp is solved with "
             "the full joint model, J1 + J2, the spec's coordination (DIP = 2/3 PIP, MCP bands) "
             f"at each of N = {fam['nodes']} nodes, non_penetration = "
-            f'"{fam["non_penetration"]}", cold-started from the rest posture. The converged '
+            f'"{fam["non_penetration"]}", started from the rest posture (the 1-node grasp, '
+            "then N nodes; docs/formulation.md, 'How a solve starts'). The converged "
             "ones (J1 <= 1e-12 m^2, |J2| <= 1e-10, constraints to 1e-8) give the postures, and "
             "their principal components (SVD of the centred posture matrix) the basis: the mean "
             "posture and the eigen-postures by decreasing variance, without the directions of "

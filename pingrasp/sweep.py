@@ -42,10 +42,12 @@ Resuming
 
 Solver configuration
     One configuration for every row, the scenario's ``[solver]`` section (or
-    ``overrides``), never tuned per row.  No warm start: every row cold-starts
-    from the scenario's initial posture (:meth:`GraspProblem.initial_guess`:
-    no motion, contacts facing the object), independently of the other rows,
-    so a row's result does not depend on the order, on ``jobs`` or on resuming.
+    ``overrides``), never tuned per row.  No warm start from other rows: every
+    row starts from the scenario's initial posture by the rule of
+    :meth:`GraspProblem.solve` (the 1-node grasp from no motion, contacts facing
+    the object, then the N-node problem from it), independently of the other
+    rows, so a row's result does not depend on the order, on ``jobs`` or on
+    resuming.
 
 Parallel runs
     ``jobs > 1`` runs rows in ``spawn`` worker processes
@@ -902,6 +904,15 @@ def quality_summary(rows: list[dict]) -> dict:
     return out
 
 
+def _total_build_time(rows: list[dict]) -> float:
+    """Seconds of NLP builds: each row carries its structure's build time, counted once per
+    process (rows of one grasp and model solved by one process share one build)."""
+    builds = {}
+    for r in rows:
+        builds[(r.get("grasp"), r.get("model"), r.get("pid"))] = r.get("build_time_s") or 0.0
+    return float(sum(builds.values()))
+
+
 def sweep_summary(rows: list[dict], meta: dict | None = None) -> dict:
     """Counts of converged rows per grasp/objective/model, times, versions, CPU, date."""
     counts: dict = {}
@@ -952,7 +963,7 @@ def sweep_summary(rows: list[dict], meta: dict | None = None) -> dict:
         "quality_settings": dict(QUALITY),
         "quality": quality_summary(rows),
         "total_solve_time_s": sum(r.get("solve_time_s") or 0.0 for r in rows),
-        "total_build_time_s": sum(r.get("build_time_s") or 0.0 for r in rows),
+        "total_build_time_s": _total_build_time(rows),
         "thresholds": {"J1_m2": J1_TOL, "abs_J2": J2_TOL},
         "versions": versions(),
         "cpu": cpu_model(),

@@ -314,3 +314,13 @@ def test_paper_tables_transcribed():
 def test_overrides_may_not_set_the_swept_settings(tmp_path):
     with pytest.raises(ValueError, match="n_z"):
         sweep.run_sweep((GRASP,), tmp_path, overrides={"n_z": 3}, **FULL_ONLY)
+
+
+def test_build_time_is_counted_once_per_structure_and_process():
+    rows = [
+        {"grasp": "tripod", "model": "synergy", "pid": 1, "build_time_s": 0.3},
+        {"grasp": "tripod", "model": "synergy", "pid": 1, "build_time_s": 0.3},
+        {"grasp": "tripod", "model": "synergy", "pid": 2, "build_time_s": 0.4},
+        {"grasp": "tripod", "model": "full", "pid": 1, "build_time_s": 0.2},
+    ]
+    assert sweep._total_build_time(rows) == pytest.approx(0.9)
