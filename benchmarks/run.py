@@ -222,6 +222,7 @@ class Bench:
         self.solver = Solver()
         self.has_synergies = self._check_synergies()
         self.problems_nlp_g: tuple[float, float] | None = None  # set after the N = 10 table
+        self.growth_data: dict | None = None  # set after the growth table
 
     def _check_synergies(self) -> bool:
         try:
@@ -1199,6 +1200,36 @@ def ipopt_log(b: Bench, sc, extra: dict) -> dict:
     }
 
 
+def ipopt_floor(nx: int, ng: int, k: int = 20, repeats: int = 7) -> tuple[Summary, Summary]:
+    """IPOPT's own cost on an NLP of nx unknowns and ng rows whose functions cost nothing.
+
+    A chained Rosenbrock objective with rows x_i^2 + x_(i+1) in [-1, 1], solved with
+    max_iter = 0 and max_iter = k (tolerance 1e-30, so it runs all k): the fixed cost
+    of a solve and the cost of an iteration (linear algebra, line search, bookkeeping,
+    CasADi's calls), the floor under any NLP of that size on this machine.
+    """
+    x = ca.SX.sym("x", nx)
+    f = ca.sumsqr(x[1:] - x[:-1] ** 2) + ca.sumsqr(1 - x)
+    g = ca.vertcat(*[x[i % (nx - 1)] ** 2 + x[i % (nx - 1) + 1] for i in range(ng)])
+    x0 = np.full(nx, -1.0)
+    times = {}
+    for iters in (0, k):
+        opts = {"print_level": 0, "sb": "yes", "max_iter": iters, "tol": 1e-30,
+                "acceptable_iter": 0, "mumps_pivot_order": 0}  # fmt: skip
+        solver = ca.nlpsol("floor", "ipopt", {"x": x, "f": f, "g": g},
+                           {"print_time": False, "ipopt": opts})  # fmt: skip
+        solver(x0=x0, lbg=-1, ubg=1)
+        runs = []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            solver(x0=x0, lbg=-1, ubg=1)
+            runs.append(time.perf_counter() - t)
+        times[iters] = runs
+    fixed = Summary.of(times[0])
+    per = Summary.of([(a - b) / k for a, b in zip(times[k], times[0], strict=True)])
+    return fixed, per
+
+
 def bench_where(b: Bench, rep: Report, table: dict, sweep: dict) -> dict:
     rep.section("Where the time goes")
     n_z = 5 if b.has_synergies else None
@@ -1264,6 +1295,30 @@ def bench_where(b: Bench, rep: Report, table: dict, sweep: dict) -> dict:
          "factor size [doubles]", "linear solves [ms]", "functions [ms]", "IPOPT total [ms]"],
         tab,
     )  # fmt: skip
+    growth = b.growth_data or {}
+    one = growth.get((n_z, 1))
+    if one is not None:
+        _, s1, p1 = one
+        nx, ng = free_variables(p1, n_z), p1.n_constraints
+        fixed, per = ipopt_floor(nx, ng)
+        floor = fixed.median + s1.iterations * per.median
+        fill = (0.010 - fixed.median) / per.median
+        rep.record(f"IPOPT floor, {nx} unknowns, {ng} rows", "fixed cost per solve", "s", fixed)
+        rep.record(f"IPOPT floor, {nx} unknowns, {ng} rows", "cost per iteration", "s", per)
+        rep.record(f"tripod {row_label(n_z)} J1+J2 N=1", "IPOPT floor at its iterations", "s",
+                   floor)  # fmt: skip
+        rep.line(
+            f"**IPOPT's floor.** An NLP of the size of the tripod N = 1 row ({nx} unknowns, "
+            f"{ng} rows) whose functions cost nothing (`ipopt_floor`: a chained Rosenbrock "
+            f"objective, run for a fixed number of iterations) costs {fixed.median * 1e3:.2f} "
+            f"ms per solve plus {per.median * 1e6:.0f} us per iteration (medians; "
+            f"min {per.min * 1e6:.0f} us) on this machine. At the {s1.iterations} iterations "
+            f"the N = 1 row takes, that is {floor * 1e3:.1f} ms of its "
+            f"{s1.wall.median * 1e3:.1f} ms (the rest: the NLP's functions and its larger "
+            f"factorizations), and {fill:.0f} iterations at the floor's cost would fill the "
+            f"10 ms target by themselves."
+        )
+        rep.line()
     now = sweep.get(("now", 1))
     if now:
         parts = [("solves (IPOPT)", now["solve"]), ("builds", now["build"]),
@@ -1440,6 +1495,7 @@ def main(argv=None) -> int:
     ]
     b.problems_nlp_g = (float(np.median(fn_g)), float(np.median(fn_h))) if fn_g else None
     res["growth"] = step("growth with N", bench_growth, b, rep)
+    b.growth_data = res["growth"]["data"]
     res["price"] = step("price of the full model", bench_price, b, rep, res["growth"])
     res["kinematics"] = step("kinematics", bench_kinematics, b, rep)
     res["peer"] = step("peer (SLSQP)", bench_peer, b, rep)
