@@ -87,17 +87,17 @@ class SlsqpPeer:
         B, N = prob.bounds, self.N
         w_step = np.r_[np.full(3, B.translation / N), np.full(3, B.rotation / N)]
         a_step = B.synergy / N
-        n_xi = 2 * len(self.surfaces)
+        xi = prob.contact_slice
         x0 = prob.initial_guess(obj, self.q0)
-        xi_lo = prob._lbx[prob._xi_offset : prob._xi_offset + n_xi]
-        xi_hi = prob._ubx[prob._xi_offset : prob._xi_offset + n_xi]
-        self.x0 = np.r_[np.zeros(N * (6 + self.n_z)), x0[prob._xi_offset : prob._xi_offset + n_xi]]
-        lo = np.r_[np.tile(-w_step, N), np.full(N * self.n_z, -a_step), xi_lo]
-        hi = np.r_[np.tile(w_step, N), np.full(N * self.n_z, a_step), xi_hi]
+        lbx, ubx = prob.variable_bounds
+        self.x0 = np.r_[np.zeros(N * (6 + self.n_z)), x0[xi]]
+        lo = np.r_[np.tile(-w_step, N), np.full(N * self.n_z, -a_step), lbx[xi]]
+        hi = np.r_[np.tile(w_step, N), np.full(N * self.n_z, a_step), ubx[xi]]
         self.bounds = list(zip(lo, hi, strict=True))
-        finite = np.isfinite(prob._q_lo) & np.isfinite(prob._q_hi)
+        q_lo, q_hi = prob.configuration_bounds
+        finite = np.isfinite(q_lo) & np.isfinite(q_hi)
         self.q_idx = np.where(finite)[0]
-        self.q_lo, self.q_hi = prob._q_lo[self.q_idx], prob._q_hi[self.q_idx]
+        self.q_lo, self.q_hi = q_lo[self.q_idx], q_hi[self.q_idx]
         self._memo: OrderedDict[bytes, tuple] = OrderedDict()
         self.evaluations = 0
 

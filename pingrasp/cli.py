@@ -20,14 +20,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import math
 import os
 import sys
 import time
 import traceback
 import xml.etree.ElementTree as ET
-import zipfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -440,27 +438,14 @@ def _missing_matrix(*hints: str) -> UserError:
 
 
 def _load_result(path: str):
-    """GraspResult.load, with a malformed file as a user error (not a traceback)."""
+    """GraspResult.load, with anything else wrong with the files as a user error."""
     from .result import GraspResult
 
-    p = Path(path)
-    stem = p.with_suffix("") if p.suffix in (".json", ".npz") else p
-    jpath, npz = stem.with_suffix(".json"), stem.with_suffix(".npz")
-    if npz.is_file() and not zipfile.is_zipfile(npz):
-        raise UserError(f"{npz}: not a NumPy .npz archive (a result is a .json + .npz pair)")
-    try:
-        top = json.loads(jpath.read_text()) if jpath.is_file() else {}
-    except (ValueError, UnicodeDecodeError):
-        top = {}  # GraspResult.load says what is wrong with it
-    if not isinstance(top, dict):
-        raise UserError(
-            f"{jpath}: not a pingrasp result (a JSON {type(top).__name__}, not an object)"
-        )
     try:
         return GraspResult.load(path)
     except PingraspError:
         raise
-    except (OSError, ValueError, TypeError, KeyError, AttributeError, zipfile.BadZipFile) as exc:
+    except (OSError, ValueError, TypeError, KeyError, AttributeError) as exc:
         raise UserError(
             f"{path}: not a valid pingrasp result ({type(exc).__name__}: {exc})"
         ) from None

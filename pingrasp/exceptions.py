@@ -33,6 +33,13 @@ class SpecError(PingraspError):
         super().__init__(f"{self.path}: {reason}")
 
 
+def _suggest(name: str, names: list[str]) -> str:
+    import difflib
+
+    close = difflib.get_close_matches(str(name), names, n=3, cutoff=0.6)
+    return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+
+
 class LinkNotFound(SpecError):
     """A link name that the hand does not have."""
 
@@ -41,7 +48,9 @@ class LinkNotFound(SpecError):
         self.links = list(links)
         ctx = f" ({where})" if where else ""
         super().__init__(
-            path, f"no link named {name!r}{ctx}; the hand's links are: {_listing(self.links)}"
+            path,
+            f"no link named {name!r}{ctx}{_suggest(name, self.links)}; the hand's links are: "
+            f"{_listing(self.links, most=len(self.links))}",
         )
 
 
@@ -53,7 +62,9 @@ class JointNotFound(SpecError):
         self.joints = list(joints)
         ctx = f" ({where})" if where else ""
         super().__init__(
-            path, f"no joint named {name!r}{ctx}; the hand's joints are: {_listing(self.joints)}"
+            path,
+            f"no joint named {name!r}{ctx}{_suggest(name, self.joints)}; the hand's joints "
+            f"are: {_listing(self.joints, most=len(self.joints))}",
         )
 
 

@@ -220,6 +220,21 @@ class GraspProblem:
     def n_constraints(self) -> int:
         return self._ng
 
+    @property
+    def contact_slice(self) -> slice:
+        """Where the contacts' surface coordinates xi (two per contact) lie in x."""
+        return slice(self._xi_offset, self._xi_offset + 2 * len(self.surfaces))
+
+    @property
+    def variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) bounds of x as built (before a solve fixes amplitudes or planes)."""
+        return self._lbx.copy(), self._ubx.copy()
+
+    @property
+    def configuration_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) bounds of q in Pinocchio's layout (+-inf where q is not limited)."""
+        return self._q_lo.copy(), self._q_hi.copy()
+
     def _add(self, expr, lower, upper) -> list[int]:
         """Append constraint rows lower <= expr <= upper; return their indices."""
         n = int(expr.numel())

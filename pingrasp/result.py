@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import zipfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -131,11 +132,22 @@ class GraspResult:
                 raise PingraspError(f"{f}: result file not found (a result is a .json + .npz pair)")
         try:
             data = json.loads(jpath.read_text())
-        except json.JSONDecodeError as exc:
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise PingraspError(f"{jpath}: not a valid result file ({exc})") from None
-        with np.load(npath) as npz:
-            for k in ARRAY_FIELDS:
-                data[k] = npz[k] if k in npz.files else None
+        if not isinstance(data, dict):
+            raise PingraspError(
+                f"{jpath}: not a pingrasp result (a JSON {type(data).__name__}, not an object)"
+            )
+        if not zipfile.is_zipfile(npath):
+            raise PingraspError(
+                f"{npath}: not a NumPy .npz archive (a result is a .json + .npz pair)"
+            )
+        try:
+            with np.load(npath) as npz:
+                for k in ARRAY_FIELDS:
+                    data[k] = npz[k] if k in npz.files else None
+        except (OSError, ValueError, zipfile.BadZipFile) as exc:
+            raise PingraspError(f"{npath}: unreadable result arrays ({exc})") from None
         names = {f.name for f in fields(cls)}
         missing = names - set(data)
         if missing:

@@ -334,6 +334,8 @@ def test_unknown_link(human):
     assert "no link named 'thumb_tip' ([contacts] thumb)" in msg
     assert "the hand's links are: palm, index_mcp_link, index_proximal" in msg
     assert err.value.name == "thumb_tip" and "thumb_distal" in err.value.links
+    # every link is listed, not the first dozen
+    assert all(link in msg for link in err.value.links)
 
 
 def test_unknown_joint(human):
@@ -343,9 +345,10 @@ def test_unknown_joint(human):
         load_hand(tmp / "hand.urdf", spec)
     msg = str(err.value)
     assert str(spec) in msg
-    assert "no joint named 'thumb_iq' ([synergy_map])" in msg
+    assert "no joint named 'thumb_iq' ([synergy_map]) (did you mean 'thumb_ip'" in msg
     assert "the hand's joints are: index_mcp_abd" in msg
     assert "thumb_ip" in err.value.joints
+    assert all(j in msg for j in err.value.joints)
 
 
 def test_unknown_joint_in_posture(human):

@@ -186,3 +186,17 @@ def test_planes_at_every_node_keep_the_whole_reach_out_of_the_object(solver):
     hand, obj = solver.hand(sc), sc.make_object()
     for q in r.trajectory[1:]:
         assert min(link_distances(hand, q, obj).values()) >= -1e-4
+
+
+def test_public_layout_of_the_unknowns(solver, with_santello):
+    sc = Scenario.load("tripod").replace(n_z=5)
+    prob = solver.problem(sc)
+    r = solver.solve(sc)
+    np.testing.assert_array_equal(r.x[prob.contact_slice], r.contact_coordinates.ravel())
+    lbx, ubx = prob.variable_bounds
+    assert lbx.shape == ubx.shape == (prob.n_variables,)
+    assert np.all(r.x[prob.contact_slice] >= lbx[prob.contact_slice])
+    q_lo, q_hi = prob.configuration_bounds
+    assert np.all(r.q_final >= q_lo - 1e-9) and np.all(r.q_final <= q_hi + 1e-9)
+    lbx[:] = 0  # copies: the problem's own bounds are untouched
+    assert not np.all(prob.variable_bounds[0] == 0)

@@ -50,3 +50,10 @@ def test_missing_or_bad_files_are_clear(tmp_path, result):
     (tmp_path / "r.json").write_text("{}")
     with pytest.raises(PingraspError, match="missing"):
         GraspResult.load(tmp_path / "r")
+    (tmp_path / "r.json").write_text("[1, 2]")
+    with pytest.raises(PingraspError, match="a JSON list, not an object"):
+        GraspResult.load(tmp_path / "r")
+    result.save(tmp_path / "r")
+    (tmp_path / "r.npz").write_bytes(b"not a zip archive")
+    with pytest.raises(PingraspError, match="not a NumPy .npz archive"):
+        GraspResult.load(tmp_path / "r")
