@@ -67,7 +67,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import ScenarioError, SynergyError
+from .exceptions import ScenarioError, SynergyError, unknown_names
 from .hand import Hand, HandSpec
 from .objects import OBJECT_TYPES, make_object
 from .synergies import CSV_MEAN_COLUMN, SynergyBasis
@@ -160,15 +160,11 @@ class Family:
 
     @classmethod
     def from_dict(cls, data: dict) -> Family:
-        unknown = set(data) - {"family", "grasp"}
-        if unknown:
-            raise FamilyError(f"unknown section(s) {sorted(unknown)}; known: family, grasp")
+        if msg := unknown_names(data, {"family", "grasp"}, "section"):
+            raise FamilyError(msg)
         head = dict(data.get("family", {}))
-        bad = set(head) - FAMILY_KEYS
-        if bad:
-            raise FamilyError(
-                f"[family] unknown key(s) {sorted(bad)}; known: {sorted(FAMILY_KEYS)}"
-            )
+        if msg := unknown_names(head, FAMILY_KEYS):
+            raise FamilyError(f"[family] {msg}")
         grasps = [_grasp_type(g, i) for i, g in enumerate(data.get("grasp", []))]
         if not grasps:
             raise FamilyError("no [[grasp]] entries")
@@ -246,9 +242,8 @@ def _grasp_type(g: dict, i: int) -> GraspType:
     where = f"[[grasp]] #{i + 1}"
     if not isinstance(g, dict):
         raise FamilyError(f"{where}: expected a table")
-    bad = set(g) - {"name", "contacts", "object"}
-    if bad:
-        raise FamilyError(f"{where}: unknown key(s) {sorted(bad)}; known: name, contacts, object")
+    if msg := unknown_names(g, {"name", "contacts", "object"}):
+        raise FamilyError(f"{where}: {msg}")
     contacts = g.get("contacts")
     if (
         not isinstance(contacts, list)
@@ -277,11 +272,8 @@ def _grasp_type(g: dict, i: int) -> GraspType:
             if lo <= 0:
                 raise FamilyError(f"{w} {dim} must be > 0 m, got [{lo}, {hi}]")
             ranges.append((dim, lo, hi))
-        if o:
-            raise FamilyError(
-                f"{w}: unknown key(s) {sorted(o)}; allowed: type, count, {', '.join(dims)}, "
-                f"{', '.join(PLACEMENT_KEYS)}"
-            )
+        if msg := unknown_names(o, ["type", "count", *dims, *PLACEMENT_KEYS]):
+            raise FamilyError(f"{w}: {msg}")
         objects.append(ObjectEntry(kind, count, tuple(ranges), placement))
     if not objects:
         raise FamilyError(f"{where} ({name}): no [[grasp.object]] entries")

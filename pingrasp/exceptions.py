@@ -9,6 +9,18 @@ class PingraspError(Exception):
     """Base class of every error pingrasp raises on purpose."""
 
 
+def unknown_names(given: Iterable[str], known: Iterable[str], what: str = "key") -> str | None:
+    """``"unknown key(s) [...]; known: [...]"`` for the names of ``given`` not in ``known``.
+
+    None when there are none. One wording for every file pingrasp reads (hand
+    specs, scenarios, objects, families); the caller puts where in front.
+    """
+    bad = sorted(set(given) - set(known))
+    if not bad:
+        return None
+    return f"unknown {what}(s) {bad}; known: {sorted(set(known))}"
+
+
 def _listing(names: Iterable[str], most: int = 12) -> str:
     names = list(names)
     shown = ", ".join(names[:most])
@@ -40,32 +52,40 @@ def _suggest(name: str, names: list[str]) -> str:
     return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
 
 
-class LinkNotFound(SpecError):
+class NameNotFound(SpecError):
+    """A name the hand does not have; ``kind`` says what (link, joint), ``names`` what it has."""
+
+    kind = "name"
+
+    def __init__(self, path, name: str, names: Iterable[str], where: str = ""):
+        self.name = name
+        self.names = list(names)
+        ctx = f" ({where})" if where else ""
+        super().__init__(
+            path,
+            f"no {self.kind} named {name!r}{ctx}{_suggest(name, self.names)}; the hand's "
+            f"{self.kind}s are: {_listing(self.names, most=len(self.names))}",
+        )
+
+
+class LinkNotFound(NameNotFound):
     """A link name that the hand does not have."""
 
-    def __init__(self, path, name: str, links: Iterable[str], where: str = ""):
-        self.name = name
-        self.links = list(links)
-        ctx = f" ({where})" if where else ""
-        super().__init__(
-            path,
-            f"no link named {name!r}{ctx}{_suggest(name, self.links)}; the hand's links are: "
-            f"{_listing(self.links, most=len(self.links))}",
-        )
+    kind = "link"
+
+    @property
+    def links(self) -> list[str]:
+        return self.names
 
 
-class JointNotFound(SpecError):
+class JointNotFound(NameNotFound):
     """A joint name that the hand does not have."""
 
-    def __init__(self, path, name: str, joints: Iterable[str], where: str = ""):
-        self.name = name
-        self.joints = list(joints)
-        ctx = f" ({where})" if where else ""
-        super().__init__(
-            path,
-            f"no joint named {name!r}{ctx}{_suggest(name, self.joints)}; the hand's joints "
-            f"are: {_listing(self.joints, most=len(self.joints))}",
-        )
+    kind = "joint"
+
+    @property
+    def joints(self) -> list[str]:
+        return self.names
 
 
 class ContactGeometryError(PingraspError):

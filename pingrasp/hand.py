@@ -18,7 +18,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import ContactGeometryError, HandFileError, JointNotFound, LinkNotFound, SpecError
+from .exceptions import (
+    ContactGeometryError,
+    HandFileError,
+    JointNotFound,
+    LinkNotFound,
+    SpecError,
+    unknown_names,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -87,9 +94,8 @@ class HandSpec:
     def from_dict(cls, data: dict, path: Path | None = None) -> HandSpec:
         where = path if path is not None else "<spec>"
         known = {"hand", "contacts", "synergy_map", "coordination", "posture", "synergies"}
-        unknown = set(data) - known
-        if unknown:
-            raise SpecError(where, f"unknown section(s) {sorted(unknown)}; known: {sorted(known)}")
+        if msg := unknown_names(data, known, "section"):
+            raise SpecError(where, msg)
         hand = data.get("hand", {})
         urdf = hand.get("urdf")
         base = path.parent if path is not None else Path.cwd()
@@ -134,9 +140,8 @@ class HandSpec:
         syn = data.get("synergies", {})
         if not isinstance(syn, dict):
             raise SpecError(where, f"[synergies] must be a table (default = FILE), got {syn!r}")
-        bad = set(syn) - {"default"}
-        if bad:
-            raise SpecError(where, f"[synergies] unknown key(s) {sorted(bad)}; known: default")
+        if msg := unknown_names(syn, {"default"}):
+            raise SpecError(where, f"[synergies] {msg}")
         if "default" in syn:
             if not isinstance(syn["default"], str) or not syn["default"].strip():
                 msg = f"[synergies] default must be a file name, got {syn['default']!r}"

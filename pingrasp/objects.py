@@ -23,7 +23,7 @@ import casadi as ca
 import coal
 import numpy as np
 
-from .exceptions import ScenarioError
+from .exceptions import ScenarioError, unknown_names
 
 
 def rotation_from_rpy(rpy) -> np.ndarray:
@@ -413,11 +413,8 @@ def make_object(spec: dict) -> GraspObject:
                 kwargs[name] = float(spec.pop(name))
             except (TypeError, ValueError):
                 raise ScenarioError(f"[object] {name} must be a number of metres") from None
-    if spec:
-        allowed = ["type", "position", "rpy", "rotation", *cls.dim_names]
-        raise ScenarioError(
-            f"[object] unknown key(s) {sorted(spec)} for a {kind}; allowed: {allowed}"
-        )
+    if msg := unknown_names(spec, ["type", "position", "rpy", "rotation", *cls.dim_names]):
+        raise ScenarioError(f"[object] {msg} (for a {kind})")
     return cls(**kwargs)
 
 

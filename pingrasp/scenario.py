@@ -41,7 +41,7 @@ import numpy as np
 import pinocchio as pin
 
 from .collision import MODES
-from .exceptions import PingraspError, ScenarioError
+from .exceptions import PingraspError, ScenarioError, unknown_names
 from .hand import Hand, resolve_hand_path
 from .objectives import check_objective
 from .objects import GraspObject, make_object, rotation_from_rpy
@@ -111,15 +111,11 @@ class Scenario:
     @classmethod
     def from_dict(cls, data: dict, base: Path | None = None) -> Scenario:
         base = base or Path.cwd()
-        unknown = set(data) - SECTIONS
-        if unknown:
-            raise ScenarioError(f"unknown section(s) {sorted(unknown)}; known: {sorted(SECTIONS)}")
+        if msg := unknown_names(data, SECTIONS, "section"):
+            raise ScenarioError(msg)
         s = dict(data.get("scenario", {}))
-        bad = set(s) - SCENARIO_KEYS
-        if bad:
-            raise ScenarioError(
-                f"[scenario] unknown key(s) {sorted(bad)}; known: {sorted(SCENARIO_KEYS)}"
-            )
+        if msg := unknown_names(s, SCENARIO_KEYS):
+            raise ScenarioError(f"[scenario] {msg}")
         if "object" not in data:
             raise ScenarioError("an [object] section is required")
         hand = str(s.get("hand", "hand"))
@@ -318,10 +314,8 @@ def _relative(value: str, base: Path) -> str:
 
 
 def _dataclass_from(cls, values: dict, where: str):
-    names = {f.name for f in fields(cls)}
-    bad = set(values) - names
-    if bad:
-        raise ScenarioError(f"{where} unknown key(s) {sorted(bad)}; known: {sorted(names)}")
+    if msg := unknown_names(values, {f.name for f in fields(cls)}):
+        raise ScenarioError(f"{where} {msg}")
     try:
         obj = cls(**values)
     except TypeError as exc:  # pragma: no cover - guarded above
