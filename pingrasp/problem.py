@@ -366,14 +366,16 @@ class GraspProblem:
             opts.update(self._derivatives)
         solver = ca.nlpsol("grasp", "ipopt", self._nlp, opts)
         if self._derivatives is None:
-            self._derivatives = {
-                key: solver.get_function(name)
-                for key, name in (
-                    ("grad_f", "nlp_grad_f"),
-                    ("jac_g", "nlp_jac_g"),
-                    ("hess_lag", "nlp_hess_l"),
-                )
-            }
+            self._derivatives = {}
+            for key, name in (
+                ("grad_f", "nlp_grad_f"),
+                ("jac_g", "nlp_jac_g"),
+                ("hess_lag", "nlp_hess_l"),
+            ):
+                try:
+                    self._derivatives[key] = solver.get_function(name)
+                except RuntimeError:  # not made, e.g. no Hessian with limited-memory
+                    pass
         return solver
 
     def _coordination(self, q) -> None:

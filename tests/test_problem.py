@@ -200,3 +200,16 @@ def test_public_layout_of_the_unknowns(solver, with_santello):
     assert np.all(r.q_final >= q_lo - 1e-9) and np.all(r.q_final <= q_hi + 1e-9)
     lbx[:] = 0  # copies: the problem's own bounds are untouched
     assert not np.all(prob.variable_bounds[0] == 0)
+
+
+def test_ipopt_options_without_a_hessian_still_build_and_solve(solver, with_santello):
+    """The solvers of a structure share derivative functions; a quasi-Newton IPOPT makes none."""
+    import dataclasses
+
+    sc = Scenario.load("tripod").replace(model="full", objective="j1")
+    opts = dataclasses.replace(
+        sc.solver, max_iter=3, extra={"hessian_approximation": "limited-memory"}
+    )
+    r = solver.solve(sc.replace(solver=opts))
+    assert r.status == "Maximum_Iterations_Exceeded" and not r.converged
+    assert r.info["solver"]["hessian_approximation"] == "limited-memory"
