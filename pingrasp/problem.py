@@ -73,9 +73,9 @@ class SolverOptions:
     """IPOPT settings: one configuration for every solve of a sweep.
 
     Besides the tolerances, four IPOPT options that benchmarks/run.py measured
-    on this problem (docs/benchmarks.md, "Optimisations"): the interior-point
-    start close to the bounds (``bound_push``, ``bound_frac``; IPOPT's default
-    1e-2 moves q_0's joints at their limits into the interior), barrier
+    on this problem (docs/benchmarks.md, "Optimisations"): how far IPOPT moves
+    the start (and the slacks of the inequality rows) into the interior of the
+    bounds (``bound_push``, ``bound_frac``; 1e-6 instead of IPOPT's 1e-2), barrier
     subproblems solved loosely (``barrier_tol_factor``; the objective reaches 0
     on a manifold of grasps, where a barrier subproblem converges only
     linearly), and MUMPS with the AMD ordering (``mumps_pivot_order = 0``; its
@@ -83,7 +83,8 @@ class SolverOptions:
     ``coarse_start``: a problem with N > 1 nodes and no given start first
     solves the 1-node problem and starts from that grasp, spread evenly over
     the N nodes (see :meth:`GraspProblem.solve`); ``warm_mu_init`` is IPOPT's
-    initial barrier parameter for a solve from such a start.
+    initial barrier parameter for a solve from such a start (whose constraint
+    multipliers start at 0).
     """
 
     tol: float = 1e-10
@@ -118,7 +119,13 @@ class SolverOptions:
         if self.linear_solver == "mumps":
             opts["mumps_pivot_order"] = self.mumps_pivot_order
         if warm:
+            # the start is a grasp (J = 0): a small barrier parameter; without planes
+            # every multiplier is 0 there, and IPOPT's least-squares estimate of them
+            # is noise that kept it iterating on its dual infeasibility (with planes
+            # the estimate helped: 63 vs 62 of the paper's rows converge)
             opts["mu_init"] = self.warm_mu_init
+            if not planes:
+                opts["constr_mult_init_max"] = 0.0
         opts.update(self.extra)
         return opts
 
