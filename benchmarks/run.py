@@ -504,6 +504,8 @@ def bench_price(b: Bench, rep: Report, growth: dict) -> dict:
              f"{full.per_iteration.median * 1e3:.2f}"],
         ],
     )  # fmt: skip
+    cheaper = "cheaper" if ratio_it > 1 else "dearer"
+    fewer = "more" if syn.iterations > full.iterations else "fewer"
     rep.line(
         f"**full / synergy: {ratio_wall:.2f} (wall), {ratio_cpu:.2f} (CPU), "
         f"{ratio_it:.2f} per iteration.** Iterations (1-node + N-node stage): synergy "
@@ -511,13 +513,13 @@ def bench_price(b: Bench, rep: Report, growth: dict) -> dict:
         f"model removes {measured} variables here, not the paper's (26 - n_z) N = {paper}: "
         f"pingrasp's multiple shooting keeps the node postures q_n (27 per node) as unknowns "
         f"in both models, so synergies remove only the difference between the joint "
-        f"increments (20 per node) and the amplitudes (n_z per node). Fewer variables do not "
-        f"make an iteration cheaper: each node's chain constraint couples the 20 joint "
-        f"coordinates to the amplitudes through the dense 20 x n_z block of S (the full "
-        f"model's is the identity), which enlarges the KKT factor (see 'Where the time "
-        f"goes'); and the count of iterations is set by the 1-node stage, where closing the "
-        f"grasp within the n_z-dimensional posture space takes the synergy model more "
-        f"iterations than the full model with its 20 free joints."
+        f"increments (20 per node) and the amplitudes (n_z per node), and each node's chain "
+        f"constraint couples the 20 joint coordinates to the amplitudes through the dense "
+        f"20 x n_z block of S (the full model's is the identity; factor sizes in 'Where the "
+        f"time goes'). Here an iteration of the synergy model is {cheaper} than one of the "
+        f"full model, and the synergy model needs {fewer} iterations: the count is set by "
+        f"the 1-node stage, where the grasp is closed within the n_z-dimensional posture "
+        f"space against the full model's 20 free joints."
     )
     # relative spread of the ratio: the two medians' IQRs, relative
     spread = syn.wall.iqr / syn.wall.median + full.wall.iqr / full.wall.median
