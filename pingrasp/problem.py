@@ -355,14 +355,14 @@ class GraspProblem:
         self._derivatives = None
         self.solver = self._nlpsol(planes=False)
         # the other solvers differ in IPOPT options only and share the first's
-        # derivative functions (generating them is most of a build)
+        # derivative functions (generating them is most of a build); the warm ones
+        # serve the N-node stage after a 1-node grasp, which a 1-node problem has not
         self._solvers = {(False, False): self.solver}
-        variants = [(False, True)]
-        if self.separation is not None:
-            variants += [(True, False), (True, True)]
-        for planes, warm in variants:
-            self._solvers[planes, warm] = self._nlpsol(planes, warm)
-        self._solver_planes = self._solvers.get((True, False))
+        warms = [False, True] if self.nodes > 1 and self.options.coarse_start else [False]
+        for planes in [False, True] if self.separation is not None else [False]:
+            for warm in warms:
+                if (planes, warm) not in self._solvers:
+                    self._solvers[planes, warm] = self._nlpsol(planes, warm)
         self._evaluate = ca.Function(
             "evaluate", [x, P], [J1, J2, ca.horzcat(*points), ca.horzcat(*normals)]
         )
@@ -586,9 +586,7 @@ class GraspProblem:
             x0[oa : oa + na] = a1 / N
             x0[oq : oq + nq] = pin.integrate(self.hand.model, q0, v * (n / N))
             traj.append(x0[oq : oq + nq])
-        n_xi = 2 * len(self.surfaces)
-        c = self._coarse._xi_offset
-        x0[self._xi_offset : self._xi_offset + n_xi] = coarse.x[c : c + n_xi]
+        x0[self.contact_slice] = coarse.x[self._coarse.contact_slice]
         self._guess_planes(x0, obj, np.vstack(traj))
         final = {prim.name: off for _, prim, off, _ in self._coarse._planes}
         for node, prim, off, _ in self._planes:
@@ -618,7 +616,7 @@ class GraspProblem:
         wrist = np.vstack([x[ow : ow + 6] for ow, _, _ in self._layout])
         g = np.array(sol["g"]).ravel()
         viol = np.maximum(lbg - g, 0) + np.maximum(g - ubg, 0)
-        xi = x[self._xi_offset : self._xi_offset + 2 * len(self.surfaces)].reshape(-1, 2)
+        xi = x[self.contact_slice].reshape(-1, 2)
         J = J1 if objective == "j1" else J1 + J2
         violation = float(viol.max()) if len(viol) else 0.0
         converged = (
