@@ -32,7 +32,13 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .exceptions import ContactGeometryError, JointNotFound, LinkNotFound, PingraspError
+from .exceptions import (
+    ContactGeometryError,
+    JointNotFound,
+    LinkNotFound,
+    PingraspError,
+    listing,
+)
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 DEFAULT_OUT = "pingrasp-out"
@@ -457,14 +463,6 @@ def _g(x, unit: str = "", digits: int = 3) -> str:
     return f"{float(x):.{digits}e}" + (f" {unit}" if unit else "")
 
 
-def _listing(names, most: int = 6) -> str:
-    names = list(names)
-    if not names:
-        return "none"
-    more = f", ... ({len(names)} in all)" if len(names) > most else ""
-    return ", ".join(names[:most]) + more
-
-
 def result_stem(name: str, result) -> str:
     """``<scenario>_<model>_<n_z>_<objective>`` (n_z 'all' for the full-joint model)."""
     nz = "all" if result.n_z is None else str(result.n_z)
@@ -498,7 +496,7 @@ def format_summary(result, title: str | None = None) -> str:
         pen = v.get("penetrating_links") or []
         lines.append(
             f"  max penetration  {_g(v.get('max_penetration'), 'm')} "
-            f"(coal, all links; penetrating: {_listing(pen)})"
+            f"(coal, all links; penetrating: {listing(pen, 6)})"
         )
     return "\n".join(lines)
 
@@ -914,7 +912,7 @@ def cmd_check_hand(args) -> int:
         n for n in hand.joint_names if n in urdf_joints and urdf_joints[n][0] == "continuous"
     ]
     if unlimited:
-        print(f"  (continuous, no limits: {_listing(unlimited)})")
+        print(f"  (continuous, no limits: {listing(unlimited, 6)})")
 
     print(f"\ncontact surfaces ({len(hand.contact_surfaces)}):")
     for role, s in hand.contact_surfaces.items():
@@ -961,7 +959,7 @@ def cmd_check_hand(args) -> int:
     if not_in_map and not own:
         problems.append(
             f"{len(not_in_map)} joint(s) not in the spec's [synergy_map] (the synergies never "
-            f"move them): {_listing(not_in_map, 8)}"
+            f"move them): {listing(not_in_map, 8)}"
         )
 
     _print_coordination(hand, problems)
@@ -1015,8 +1013,8 @@ def _print_mapping(hand, mapped, problems: list[str]) -> None:
                 f"{math.degrees(mean):.1f} deg) is outside its limits [{lower[k]:.4f}, "
                 f"{upper[k]:.4f}] rad: synergy solves start outside the limits and fail"
             )
-    print(f"  dropped matrix rows (no hand joint reads them): {_listing(mapped.dropped, 8)}")
-    print(f"  unmapped hand joints (zero rows): {_listing(mapped.unmapped, 8)}")
+    print(f"  dropped matrix rows (no hand joint reads them): {listing(mapped.dropped, 8)}")
+    print(f"  unmapped hand joints (zero rows): {listing(mapped.unmapped, 8)}")
     rows = set(mapped.basis.joint_names) if mapped.basis is not None else set()
     missing = [n for n, link in spec.synergy_map.items() if link.synergy not in rows]
     if own:  # the [synergy_map] is for matrices of other hands

@@ -21,10 +21,13 @@ def unknown_names(given: Iterable[str], known: Iterable[str], what: str = "key")
     return f"unknown {what}(s) {bad}; known: {sorted(set(known))}"
 
 
-def _listing(names: Iterable[str], most: int = 12) -> str:
+def listing(names: Iterable[str], most: int = 12) -> str:
+    """``"a, b, c, ... (N in all)"``: the first ``most`` names, or ``"none"``."""
     names = list(names)
-    shown = ", ".join(names[:most])
-    return shown + (f", ... ({len(names)} in all)" if len(names) > most else "")
+    if not names:
+        return "none"
+    more = f", ... ({len(names)} in all)" if len(names) > most else ""
+    return ", ".join(names[:most]) + more
 
 
 class HandFileError(PingraspError):
@@ -64,7 +67,7 @@ class NameNotFound(SpecError):
         super().__init__(
             path,
             f"no {self.kind} named {name!r}{ctx}{_suggest(name, self.names)}; the hand's "
-            f"{self.kind}s are: {_listing(self.names, most=len(self.names))}",
+            f"{self.kind}s are: {listing(self.names, most=len(self.names))}",
         )
 
 
@@ -102,7 +105,7 @@ class UnsupportedJointError(PingraspError):
     def __init__(self, joint: str, kind: str, supported: Iterable[str] = ()):
         self.joint = joint
         self.kind = kind
-        extra = f"; supported: {_listing(supported, 20)}" if supported else ""
+        extra = f"; supported: {listing(supported, 20)}" if supported else ""
         super().__init__(f"joint {joint!r} has unsupported type {kind}{extra}")
 
 

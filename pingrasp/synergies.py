@@ -51,7 +51,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .exceptions import SynergyError
+from .exceptions import SynergyError, listing
 
 if TYPE_CHECKING:  # pragma: no cover
     from .hand import Hand, HandSpec
@@ -116,14 +116,6 @@ Or derive a basis from the hand's own grasps (pingrasp synergies derive --hand U
 
 def _fail(where, reason: str) -> SynergyError:
     return SynergyError(f"{where}: {reason}")
-
-
-def _listing(names, most: int = 8) -> str:
-    names = list(names)
-    if not names:
-        return "none"
-    more = f", ... ({len(names)} in all)" if len(names) > most else ""
-    return ", ".join(names[:most]) + more
 
 
 def _check_nz(n_z, k: int, where) -> int:
@@ -234,7 +226,7 @@ class SynergyBasis:
             raise _fail(
                 self.source,
                 f"no joint named {joint!r} in the synergy matrix; its joints: "
-                f"{_listing(self.joint_names)}",
+                f"{listing(self.joint_names, 8)}",
             ) from None
 
     def select(self, n_z: int) -> np.ndarray:
@@ -762,8 +754,8 @@ def map_onto_hand(basis: SynergyBasis, hand: Hand) -> MappedSynergies:
         raise _fail(
             where,
             f"the hand's spec has no [synergy_map] entries matching the synergy matrix's joint "
-            f"names ({basis.source}); the spec maps to: {_listing(targets, 5)}; the matrix has: "
-            f"{_listing(basis.joint_names, 5)}",
+            f"names ({basis.source}); the spec maps to: {listing(targets, 5)}; the matrix has: "
+            f"{listing(basis.joint_names, 5)}",
         )
     dropped = [name for name in basis.joint_names if name not in used]
     return MappedSynergies(S, mean, dropped, unmapped, basis, list(hand.joint_names))
