@@ -745,7 +745,7 @@ def process_and_children_cpu() -> float:
 
 def run_sweeps(b: Bench, jobs: int, settings: dict | None, linf: bool | None) -> dict:
     """``run_sweep`` of Tables 1 and 2, repeated; wall times and the last run's breakdown."""
-    from pingrasp.sweep import run_sweep
+    from pingrasp.sweep import run_sweep, total_build_time
 
     cfg = b.cfg
     overrides = None if settings is None else {"solver": SolverOptions(**settings)}
@@ -759,14 +759,11 @@ def run_sweeps(b: Bench, jobs: int, settings: dict | None, linf: bool | None) ->
             )  # fmt: skip
             walls.append(time.perf_counter() - t0)
             cpus.append(process_and_children_cpu() - c0)
-    builds = {}
-    for r in rows:  # rows of one structure (and one process) share its build_time_s
-        builds[(r["grasp"], r["model"], r.get("pid"))] = r.get("build_time_s") or 0.0
     out = {
         "wall": Summary.of(walls), "cpu": Summary.of(cpus), "rows": len(rows),
         "converged": sum(bool(r.get("converged")) for r in rows),
         "solve": sum(r.get("solve_time_s") or 0.0 for r in rows),
-        "build": sum(builds.values()), "iterations": sum(r.get("iterations") or 0 for r in rows),
+        "build": total_build_time(rows), "iterations": sum(r.get("iterations") or 0 for r in rows),
     }  # fmt: skip
     if jobs == 1:  # the probes only see this process
         out["analysis"], out["verification"] = probes.analysis, probes.verification

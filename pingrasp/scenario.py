@@ -320,9 +320,10 @@ def _dataclass_from(cls, values: dict, where: str):
         obj = cls(**values)
     except TypeError as exc:  # pragma: no cover - guarded above
         raise ScenarioError(f"{where}: {exc}") from None
+    defaults = cls()
     for f in fields(obj):
         v = getattr(obj, f.name)
-        default = getattr(cls(), f.name)
+        default = getattr(defaults, f.name)
         if isinstance(default, bool) and not isinstance(v, bool):
             raise ScenarioError(f"{where} {f.name} must be true or false, got {v!r}")
         if isinstance(default, float) and (isinstance(v, bool) or not isinstance(v, (int, float))):

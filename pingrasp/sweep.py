@@ -904,7 +904,7 @@ def quality_summary(rows: list[dict]) -> dict:
     return out
 
 
-def _total_build_time(rows: list[dict]) -> float:
+def total_build_time(rows: list[dict]) -> float:
     """Seconds of NLP builds: each row carries its structure's build time, counted once per
     process (rows of one grasp and model solved by one process share one build)."""
     builds = {}
@@ -963,7 +963,7 @@ def sweep_summary(rows: list[dict], meta: dict | None = None) -> dict:
         "quality_settings": dict(QUALITY),
         "quality": quality_summary(rows),
         "total_solve_time_s": sum(r.get("solve_time_s") or 0.0 for r in rows),
-        "total_build_time_s": _total_build_time(rows),
+        "total_build_time_s": total_build_time(rows),
         "thresholds": {"J1_m2": J1_TOL, "abs_J2": J2_TOL},
         "versions": versions(),
         "cpu": cpu_model(),

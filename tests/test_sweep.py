@@ -323,4 +323,4 @@ def test_build_time_is_counted_once_per_structure_and_process():
         {"grasp": "tripod", "model": "synergy", "pid": 2, "build_time_s": 0.4},
         {"grasp": "tripod", "model": "full", "pid": 1, "build_time_s": 0.2},
     ]
-    assert sweep._total_build_time(rows) == pytest.approx(0.9)
+    assert sweep.total_build_time(rows) == pytest.approx(0.9)
