@@ -77,17 +77,20 @@ OLD_TOL = {"tol": 1e-14, "acceptable_tol": 1e-10}  # the setting before the curr
 NEW_TOL = {"tol": 1e-10, "acceptable_tol": 1e-8}
 # SolverOptions before the optimisations recorded in "Optimisations": IPOPT's own defaults
 # for the interior-point start and the barrier subproblems, MUMPS choosing its ordering
-# (7), every solve cold-started at its N nodes
+# (7), every solve cold-started at its N nodes, J1 in m^2 in the objective J1 + J2
 BEFORE = {"bound_push": 1e-2, "bound_frac": 1e-2, "barrier_tol_factor": 10.0,
-          "mumps_pivot_order": 7, "coarse_start": False}  # fmt: skip
+          "mumps_pivot_order": 7, "coarse_start": False, "closure_length": 1.0}  # fmt: skip
+METRES = {"closure_length": 1.0}
 # the optimisations, applied one after the other (the last line is pingrasp now)
 STEPS = [
     ("before (IPOPT's defaults, cold start)", BEFORE),
     ("+ mumps_pivot_order = 0 (AMD ordering)", {**BEFORE, "mumps_pivot_order": 0}),
     ("+ bound_push = bound_frac = 1e-6",
      {**BEFORE, "mumps_pivot_order": 0, "bound_push": 1e-6, "bound_frac": 1e-6}),
-    ("+ barrier_tol_factor = 1000 (all four IPOPT options)", {"coarse_start": False}),
-    ("+ 1-node start (pingrasp now)", {}),
+    ("+ barrier_tol_factor = 1000 (all four IPOPT options)",
+     {**METRES, "coarse_start": False}),
+    ("+ 1-node start", METRES),
+    ("+ closure_length = 0.06 m (pingrasp now)", {}),
 ]  # fmt: skip
 SLOW_SOLVE = 2.0  # [s]: a solve slower than this is repeated at most 3 times
 JIT_FLAGS = ("-O1", "-O2")
@@ -931,12 +934,17 @@ def bench_ablations(b: Bench, rep: Report, table: dict) -> dict:
     if cfg.quick:
         mumps = mumps[:1]
     settings += [(name, extra, NEW_TOL) for name, extra in mumps]
+    # the unit of J1 in the objective J1 + J2 (pingrasp's first was the metre)
+    lengths = [1.0] if cfg.quick else [1.0, 0.1, 0.03]
+    settings += [(f"closure_length = {v:g} m", None, {**NEW_TOL, "closure_length": v})
+                 for v in lengths]  # fmt: skip
     sweep_level = {}
     for name, extra, tol in settings:
         sweep_level[name] = passes(b, rows, k, extra=extra, settings=tol)
     base = sweep_level[settings[0][0]]
     rep.line(
-        f"**(b) IPOPT tolerances and (c) MUMPS options over the sweep's {len(rows)} solves** "
+        f"**(b) IPOPT tolerances, (c) MUMPS options and (d) the unit of J1 in J1 + J2 "
+        f"(`closure_length`; current: 0.06 m) over the sweep's {len(rows)} solves** "
         f"(in-process, one NLP per structure, N = 10; builds excluded; median of {k} runs; "
         f"iterations and statuses are deterministic). 'current' is pingrasp now (MUMPS with "
         f"the AMD ordering); 'converged' is pingrasp's criterion "
@@ -947,7 +955,7 @@ def bench_ablations(b: Bench, rep: Report, table: dict) -> dict:
     for name, p in sweep_level.items():
         r_w = p["solve_s"].median / base["solve_s"].median
         r_c = p["cpu_s"].median / base["cpu_s"].median
-        case = f"(b/c) {name}"
+        case = f"(b-d) {name}"
         rep.record(case, "sum of solve wall", "s", p["solve_s"])
         rep.record(case, "sum of solve CPU", "s", p["cpu_s"])
         rep.record(case, "iterations", "-", p["iterations"])
@@ -1088,7 +1096,7 @@ def bench_optimisations(b: Bench, rep: Report) -> dict:
     n_z = 5 if b.has_synergies else None
     k = 1 if cfg.quick else cfg.sweep_repeats
     rows = sweep_rows(b, ("tripod",) if cfg.quick else GRASPS, quick=cfg.quick)
-    steps = STEPS[::4] if cfg.quick else STEPS
+    steps = [STEPS[0], STEPS[-1]] if cfg.quick else STEPS
     out, tab = {}, []
     for name, settings in steps:
         got = {}
@@ -1144,8 +1152,13 @@ def bench_optimisations(b: Bench, rep: Report) -> dict:
         "iterations by iterations of a problem N times smaller: the 1-node grasp spread "
         "evenly over the nodes already solves the N-node problem (planes off or at the final "
         "node), so the N-node stage only polishes it (iterations of the 1-node + the "
-        f"N-node stage on the tripod row: {stage_iterations(last['N10'].result)}). The "
-        "factor sizes are in 'Where the time goes'."
+        f"N-node stage on the tripod row: {stage_iterations(last['N10'].result)}); and "
+        "closure_length is the unit in which the objective J1 + J2 measures J1 (before: "
+        "metres): in metres J1's curvature (~1 per m^2 of gap) is three orders below J2's "
+        "(~1 / r^2 for a contact point moving on an object of radius r), IPOPT's Hessian "
+        "regularisation followed J2, and the steps that close the contacts were damped to "
+        "a slow linear approach (J down by ~1.5x per iteration over tens of iterations). "
+        "The factor sizes are in 'Where the time goes'."
     )
     rep.line()
     return out

@@ -12,8 +12,12 @@ Unknowns (multiple shooting over N time nodes, n = 1 ... N):
 * xi_i, two surface coordinates of each contact point rho_i on its contact
   link (see :mod:`pingrasp.contacts`).
 
-Objective J = J1 (Eq. 4) or J1 + J2 (Eq. 5) at the final node q_N, written
-J1 + w J2 with the weight w in {0, 1} a parameter.
+Objective J = J1 (Eq. 4) or J1 + J2 (Eq. 5) at the final node q_N, minimised as
+w1 J1 + w2 J2 with the weights parameters: (1, 0) for J1 alone and
+(1 / l^2, 1) for J1 + J2, l = ``SolverOptions.closure_length``.  The paper does
+not say in which unit it measures J1 [length^2], and the sum J1 + J2 depends
+on it: l is that unit.  Both terms are 0 at a grasp, so l does not change which
+postures are grasps, only the path IPOPT takes to one; results report J1 in m^2.
 Constraints: joint limits at every node (bounds on q_n), per-node increment
 bounds (so the motion is a reach, not a jump), for the full model the finger
 coordination of the hand's spec at every node, and optionally separating planes
@@ -84,7 +88,13 @@ class SolverOptions:
     solves the 1-node problem and starts from that grasp, spread evenly over
     the N nodes (see :meth:`GraspProblem.solve`); ``warm_mu_init`` is IPOPT's
     initial barrier parameter for a solve from such a start (whose constraint
-    multipliers start at 0).
+    multipliers start at 0).  ``closure_length`` [m]: the unit of length of J1
+    in the objective J1 + J2 (see the module docstring).  In metres J1's
+    curvature (~1 per m^2 of contact gap) is three orders below J2's (~1 / r^2
+    for a contact point moving on an object of radius r), and IPOPT's Hessian
+    regularisation, set by J2, damped the closing steps: 0.06 m (a finger's
+    lever arm between a joint and its contact) halved the iterations of the
+    paper's sweep (docs/benchmarks.md, "Optimisations").
     """
 
     tol: float = 1e-10
@@ -102,6 +112,7 @@ class SolverOptions:
     mumps_pivot_order: int = 0
     coarse_start: bool = True
     warm_mu_init: float = 1e-9
+    closure_length: float = 0.06
     extra: dict = field(default_factory=dict)
 
     def ipopt(self, planes: bool = False, warm: bool = False) -> dict:
@@ -269,8 +280,8 @@ class GraspProblem:
         m = self.hand.model
         nq, N, na = m.nq, self.nodes, self.n_a
         n_obj = self.object_type.n_params()
-        P = ca.SX.sym("p", n_obj + nq + 1)
-        P_obj, q0, w2 = P[:n_obj], P[n_obj : n_obj + nq], P[-1]
+        P = ca.SX.sym("p", n_obj + nq + 2)
+        P_obj, q0, w1, w2 = P[:n_obj], P[n_obj : n_obj + nq], P[-2], P[-1]
         self._xs, self._lbx, self._ubx, self._col = [], [], [], 0
         self._gs, self._lbg, self._ubg, self._row = [], [], [], 0
         B = self.bounds
@@ -351,7 +362,7 @@ class GraspProblem:
         self._lbx, self._ubx = np.concatenate(self._lbx), np.concatenate(self._ubx)
         self._lbg, self._ubg = np.concatenate(self._lbg), np.concatenate(self._ubg)
         del self._xs, self._gs
-        self._nlp = {"x": x, "p": P, "f": J1 + w2 * J2, "g": g}
+        self._nlp = {"x": x, "p": P, "f": w1 * J1 + w2 * J2, "g": g}
         self._derivatives = None
         self.solver = self._nlpsol(planes=False)
         # the other solvers differ in IPOPT options only and share the first's
@@ -594,9 +605,17 @@ class GraspProblem:
                 x0[off : off + 4] = coarse.x[final[prim.name] : final[prim.name] + 4]
         return x0
 
+    def parameters(self, obj: GraspObject, q0: np.ndarray, objective: str) -> np.ndarray:
+        """The NLP's parameter vector: the object's, q_0 and the weights (w1, w2) of J1, J2."""
+        if objective == "j1":
+            weights = [1.0, 0.0]
+        else:
+            weights = [self.options.closure_length**-2, 1.0]
+        return np.concatenate([obj.params(), q0, weights])
+
     def _run(self, obj, q0, x0, n_z, objective, mode, start, stages) -> GraspResult:
         """One IPOPT solve from x0; ``stages``: the summaries of the solves before it."""
-        p = np.concatenate([obj.params(), q0, [1.0 if objective == "j1+j2" else 0.0]])
+        p = self.parameters(obj, q0, objective)
         lbx, ubx, lbg, ubg = self._bounds_for(n_z, objective, mode, x0)
         # a start that already is a grasp (the spread 1-node one) needs no large
         # initial barrier parameter; "all" adds planes at nodes the 1-node grasp

@@ -144,7 +144,7 @@ def test_the_spread_1_node_grasp_is_a_feasible_grasp_of_the_N_node_problem(solve
     coarse = prob._coarse.solve(obj, q0, n_z=5, objective="j1+j2")
     assert coarse.converged and coarse.nodes == 1
     x0 = prob._lift(coarse, obj, q0)
-    p = np.concatenate([obj.params(), q0, [1.0]])
+    p = prob.parameters(obj, q0, "j1+j2")
     g = np.array(ca.Function("g", [prob._nlp["x"], prob._nlp["p"]], [prob._nlp["g"]])(x0, p))
     lbx, ubx, lbg, ubg = prob._bounds_for(5, "j1+j2", "off", x0)
     assert np.all(x0 >= lbx - 1e-12) and np.all(x0 <= ubx + 1e-12)
@@ -213,3 +213,30 @@ def test_ipopt_options_without_a_hessian_still_build_and_solve(solver, with_sant
     r = solver.solve(sc.replace(solver=opts))
     assert r.status == "Maximum_Iterations_Exceeded" and not r.converged
     assert r.info["solver"]["hessian_approximation"] == "limited-memory"
+
+
+def test_the_nlp_objective_measures_J1_in_units_of_the_closure_length(solver):
+    """f = J1 / l^2 + J2 under J1 + J2 and f = J1 under J1 alone; results keep J1 in m^2."""
+    import dataclasses
+
+    import casadi as ca
+
+    sc = Scenario.load("tripod").replace(model="full", nodes=1)
+    prob = solver.problem(sc)
+    obj, q0 = sc.make_object(), sc.initial_configuration(prob.hand, None)
+    x0 = prob.initial_guess(obj, q0)
+    f = ca.Function("f", [prob._nlp["x"], prob._nlp["p"]], [prob._nlp["f"]])
+    ell = prob.options.closure_length
+    for objective in ("j1", "j1+j2"):
+        p = prob.parameters(obj, q0, objective)
+        J1, J2 = (float(v) for v in prob._evaluate(x0, p)[:2])
+        assert J1 > 1e-4 and J2 > 0.1  # the cold start is far from a grasp
+        expected = J1 if objective == "j1" else J1 / ell**2 + J2
+        assert float(f(x0, p)) == pytest.approx(expected, rel=1e-12)
+    # another unit changes the path, not what a grasp is: both converge, J1 reported in m^2
+    other = sc.replace(solver=dataclasses.replace(sc.solver, closure_length=1.0))
+    for s in (sc, other):
+        r = solver.solve(s)
+        _check_converged(r)
+        assert r.J == pytest.approx(r.J1 + r.J2)
+    assert solver.problem(other).options.closure_length == 1.0

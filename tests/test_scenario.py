@@ -112,6 +112,7 @@ def test_initial_configuration_places_the_wrist():
         ('tol = "tight"', "tol must be a number"),
         ("max_iter = 10.5", "max_iter must be a whole number"),
         ("bound_push = 0", "bound_push must be a positive number"),
+        ("closure_length = -0.06", "closure_length must be a positive number"),
         ("warm_mu = 1e-9", "unknown key"),
     ],
 )

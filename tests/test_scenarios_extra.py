@@ -6,10 +6,8 @@ find no hand link deeper than 1e-4 m inside the object, and every contact closed
 The box keeps its contact digits' tangent-plane rows under J1 + J2 (Box.tangent_at_closure
 is False: Box.centre_direction turns the "normal" round edges within a band where the
 face is flat, so J1 = J2 = 0 there alone would admit a digit tilted into the face).  With
-them the full model's grasp converges without penetration; the synergy grasp at n_z = 15
-still does not (Restoration_Failed at J1 ~ 1e-8 m^2, see docs/results.md, "The box"): its
-test is an expected failure, not run (it takes seconds to fail), so that a fix shows up
-only when it is run by hand with --runxfail.
+them both the synergy (n_z = 15) and the full model's grasps converge without
+penetration.
 """
 
 from __future__ import annotations
@@ -24,17 +22,6 @@ from pingrasp.sweep import analyse_result
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = {"box": Box, "capsule": Capsule}
-BOX_FAILS = (
-    "Box, synergy model n_z = 15, J1 + J2 with the tangent-plane rows: IPOPT's restoration "
-    "fails at J1 ~ 1e-8 m^2; see docs/results.md, 'The box'"
-)
-
-
-def _grasps(box_fails: bool = False):
-    if not box_fails:
-        return ["box", "capsule"]
-    box = pytest.param("box", marks=pytest.mark.xfail(reason=BOX_FAILS, strict=False, run=False))
-    return [box, "capsule"]
 
 
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
@@ -60,14 +47,14 @@ def _check(r):
     assert q["n_contacts"] == 3 and q["normal_angle_max_deg"] < 1.0  # J2 = 0: normals agree
 
 
-@pytest.mark.parametrize("name", _grasps(box_fails=True))
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_synergy_grasp_converges(solver, with_santello, name):
     r = solver.solve(Scenario.load(name).replace(n_z=15, objective="j1+j2"))
     assert r.model == "synergy" and r.n_z == 15
     _check(r)
 
 
-@pytest.mark.parametrize("name", _grasps())
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_full_model_grasp_converges(solver, name):
     r = solver.solve(Scenario.load(name).replace(model="full", objective="j1+j2"))
     assert r.model == "full"
