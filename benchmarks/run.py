@@ -998,14 +998,14 @@ def bench_options(b: Bench, rep: Report, table: dict) -> dict:
         base = base or s
         out[name] = s
         ratio = s.wall.median / base.wall.median
-        case = f"(c) tripod {row_label(n_z)} J1+J2 N=10, {name}"
+        case = f"(e) tripod {row_label(n_z)} J1+J2 N=10, {name}"
         rep.record(case, "solve wall", "s", s.wall)
         rep.record(case, "iterations", "-", s.iterations)
         rep.record(case, "wall / now", "ratio", ratio)
         rows.append([name, s.iterations, ms(s.wall), ms(s.cpu), f"{ratio:.2f}",
                      "yes" if s.result.converged else "no", s.result.status])  # fmt: skip
     rep.line(
-        f"**(c) IPOPT options on one row** (tripod, {row_label(n_z)}, J1 + J2, N = 10; "
+        f"**(e) IPOPT options on one row** (tripod, {row_label(n_z)}, J1 + J2, N = 10; "
         f"{cfg.repeats} solves each, at most 3 for slow ones). SX graphs and CasADi's common "
         f"subexpression elimination are already in use (the NLP is built in SX; `expand` has "
         f"nothing to do). The bundled IPOPT has MUMPS and SPRAL only. Each option is added "
@@ -1043,7 +1043,7 @@ def jit_nlpsol(flags: str, directory: str):
 def bench_jit(b: Bench, rep: Report, table: dict) -> dict:
     cfg = b.cfg
     if cfg.quick or not cfg.jit:
-        rep.line("**(c) CasADi JIT:** not run (--quick or --no-jit).")
+        rep.line("**(f) CasADi JIT:** not run (--quick or --no-jit).")
         return {}
     n_z = 5 if b.has_synergies else None
     sc = b.scenario("tripod", n_z, 10)
@@ -1063,7 +1063,7 @@ def bench_jit(b: Bench, rep: Report, table: dict) -> dict:
         structures = 4  # the sweep: 2 grasps x (synergy, full)
         pays = structures * extra_build < 64 * saved
         out[flags] = {"build": bw, "solve": s, "breakeven": breakeven, "pays": pays}
-        case = f"(c) JIT {flags}, tripod {row_label(n_z)} J1+J2 N=10"
+        case = f"(f) JIT {flags}, tripod {row_label(n_z)} J1+J2 N=10"
         rep.record(case, "build incl. compilation", "s", bw, "n=1")
         rep.record(case, "solve wall", "s", s.wall)
         rep.record(case, "function evaluations per solve", "s", s.functions)
@@ -1071,7 +1071,7 @@ def bench_jit(b: Bench, rep: Report, table: dict) -> dict:
         rows.append([f"JIT, gcc {flags}", f"{bw:.1f} (n=1)", ms(s.wall), ms(s.functions),
                      f"{breakeven:.0f}", "yes" if pays else "no"])  # fmt: skip
     rep.line(
-        "**(c) CasADi JIT** (`nlpsol(..., {'jit': True, 'compiler': 'shell', 'jit_options': "
+        "**(f) CasADi JIT** (`nlpsol(..., {'jit': True, 'compiler': 'shell', 'jit_options': "
         "{'flags': [...]}})`, gcc): build including compilation (one build), solves of the "
         "tripod row, and how many solves of one structure repay the compilation (extra build "
         "time / time saved in the functions per solve). 'pays in the sweep': 4 structures "
