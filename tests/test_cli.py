@@ -343,32 +343,23 @@ def test_check_hand_malformed_urdf(capsys, tmp_path):
 
 
 def test_check_hand_lists_problems(capsys, tmp_path, with_santello):
-    urdf = (REPO / "urdf" / "hand.urdf").read_text()
-    i = urdf.index('name="index_dip"')
-    j = urdf.index("<limit", i)
-    urdf = (
-        urdf[:j]
-        + '<limit lower="-0.09" upper="0.5" effort="1" velocity="1"'
-        + urdf[urdf.index("/>", j) :]
-    )
-    (tmp_path / "bad.urdf").write_text(urdf)
-    spec = (REPO / "urdf" / "hand.toml").read_text()
-    spec = spec.replace('urdf = "hand.urdf"', 'urdf = "bad.urdf"')
-    spec = spec.replace(
-        'little = "little_distal"', 'little = "little_distal"\nknuckle = "index_mcp_link"'
-    )
-    spec = spec.replace(
-        'index_pip = { synergy = "index_pip_flexion", sign = 1.0, offset = 0.0 }\n', ""
-    )
-    spec = spec.replace('"ring_pip_flexion"', '"ring_pip_flex"')
-    (tmp_path / "bad.toml").write_text(spec)
-    assert main(["check-hand", str(tmp_path / "bad.urdf")]) == 1
+    """The broken hand of docs/cli.md (docs/make_cli_examples.py writes it): six problems."""
+    import importlib.util
+
+    path = REPO / "docs" / "make_cli_examples.py"
+    spec = importlib.util.spec_from_file_location("make_cli_examples", path)
+    examples = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(examples)
+    examples.setup(tmp_path)
+    assert main(["check-hand", str(tmp_path / "broken.urdf")]) == 1
     out = capsys.readouterr().out
-    problems = out[out.index("problems (") :]
+    problems = out[out.index("problems (6):") :]
+    assert "contact role 'ghost' names link 'no_such_link'" in problems
     assert "contact role 'knuckle'" in problems and "no collision geometry" in problems
     assert "not in the spec's [synergy_map]" in problems and "index_pip" in problems
     assert "mean posture of index_dip" in problems and "outside its limits" in problems
     assert "'ring_pip_flex', which the matrix does not have" in problems
+    assert "[posture] ring_mcp_abd = 3.0000 rad is outside its limits" in problems
     assert "index_dip          <- index_dip_flexion" in out and "OUTSIDE" in out
 
 
