@@ -94,7 +94,8 @@ class SolverOptions:
     for a contact point moving on an object of radius r), and IPOPT's Hessian
     regularisation, set by J2, damped the closing steps: 0.06 m (a finger's
     lever arm between a joint and its contact) halved the iterations of the
-    paper's sweep (docs/benchmarks.md, "Optimisations").
+    paper's sweep (docs/benchmarks.md, "Optimisations"); for a hand of another
+    size, scale it with the hand.
     """
 
     tol: float = 1e-10
