@@ -93,6 +93,7 @@ STEPS = [
     ("+ closure_length = 0.06 m (pingrasp now)", {}),
 ]  # fmt: skip
 SLOW_SOLVE = 2.0  # [s]: a solve slower than this is repeated at most 3 times
+MAX_SOLVES = 200  # solves of one figure at most (the time floor stops earlier)
 JIT_FLAGS = ("-O1", "-O2")
 
 
@@ -103,6 +104,7 @@ JIT_FLAGS = ("-O1", "-O2")
 class Config:
     quick: bool
     repeats: int  # solves and builds
+    solve_seconds: float  # a solve figure repeats until this much solving, too
     micro_repeats: int  # timeit runs of micro-benchmarks
     micro_loops: int
     sweep_repeats: int
@@ -110,6 +112,11 @@ class Config:
     jit: bool
     synergy_file: Path | None
     synergy_note: str
+
+    def solve_count(self) -> str:
+        """How many solves a solve figure's median is of (for the report's text)."""
+        more = f", more until {self.solve_seconds:g} s of solving" if self.solve_seconds else ""
+        return f"at least {self.repeats} solves{more} (at most 3 over {SLOW_SOLVE:g} s each)"
 
     @property
     def price_nodes(self) -> int:
@@ -276,16 +283,21 @@ class Bench:
         return r, cpu, merged_stats(prob.solve_stats)
 
     def solves(self, prob: GraspProblem, sc, k: int | None = None) -> Solves:
+        """k solves (cfg.repeats), and more until cfg.solve_seconds of solving (MAX_SOLVES).
+
+        A median of a few solves of a few ms each spans a fraction of a second, which a
+        short disturbance on a shared machine spoils whole; the time floor spreads it.
+        """
         k = k or self.cfg.repeats
         walls, cpus, fns, r, st = [], [], [], None, {}
-        for i in range(k):
+        for i in range(MAX_SOLVES):
             r, cpu, st = self.solve_once(prob, sc)
             walls.append(r.solve_time)
             cpus.append(cpu)
             fns.append(sum(v for key, v in st.items() if key.startswith("t_wall_nlp")))
             if i == 0 and r.solve_time > SLOW_SOLVE:
                 k = min(k, 3)
-            if i + 1 >= k:
+            if i + 1 >= k and (r.solve_time > SLOW_SOLVE or sum(walls) >= self.cfg.solve_seconds):
                 break
         calls = {key[7:]: int(v) for key, v in st.items() if key.startswith("n_call_nlp")}
         return Solves(Summary.of(walls), Summary.of(cpus), Summary.of(fns), r, st, calls)
@@ -376,8 +388,7 @@ def bench_table(b: Bench, rep: Report) -> dict:
         "the nodes (`GraspResult.solve_time`: the IPOPT wall time of both stages; "
         "iterations: both stages), and the process CPU time of `GraspProblem.solve`. The "
         "build of a structure with N > 1 includes its 1-node problem. "
-        "Cells: median (min, IQR) of "
-        f"{cfg.repeats} solves (at most 3 for solves over {SLOW_SOLVE:g} s). "
+        f"Cells: median (min, IQR) of {cfg.solve_count()}. "
         "'in functions': share of the wall time spent evaluating the NLP's CasADi functions."
     )
     rep.line()
@@ -1006,7 +1017,7 @@ def bench_options(b: Bench, rep: Report, table: dict) -> dict:
                      "yes" if s.result.converged else "no", s.result.status])  # fmt: skip
     rep.line(
         f"**(e) IPOPT options on one row** (tripod, {row_label(n_z)}, J1 + J2, N = 10; "
-        f"{cfg.repeats} solves each, at most 3 for slow ones). SX graphs and CasADi's common "
+        f"{cfg.solve_count()} each). SX graphs and CasADi's common "
         f"subexpression elimination are already in use (the NLP is built in SX; `expand` has "
         f"nothing to do). The bundled IPOPT has MUMPS and SPRAL only. Each option is added "
         f"to pingrasp's settings (both stages of the solve)."
@@ -1129,7 +1140,7 @@ def bench_optimisations(b: Bench, rep: Report) -> dict:
         "choosing its ordering; every solve cold-started at its N nodes) and with the "
         "optimisations added one after the other (`SolverOptions` fields; the last line is "
         "pingrasp now). Tripod, "
-        f"{row_label(n_z)}, J1 + J2 (median of {cfg.repeats} solves); the sweep: its "
+        f"{row_label(n_z)}, J1 + J2 (median of {cfg.solve_count()}); the sweep: its "
         f"{len(rows)} solves in-process, one NLP per structure, builds excluded (median of "
         f"{k} runs)."
     )
@@ -1474,6 +1485,7 @@ def main(argv=None) -> int:
     cfg = Config(
         quick=quick,
         repeats=max(1, args.repeats or (2 if quick else 5)),
+        solve_seconds=0.0 if quick else 0.5,
         micro_repeats=3 if quick else 7,
         micro_loops=200 if quick else 5000,
         sweep_repeats=max(1, args.sweep_repeats or (1 if quick else 3)),
@@ -1547,7 +1559,8 @@ def main(argv=None) -> int:
         f"- OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}, "
         f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'unset')}",
         f"- synergy matrix: {cfg.synergy_note}",
-        f"- repeats: {cfg.repeats} per solve or build figure, {cfg.sweep_repeats} per sweep "
+        f"- repeats: {cfg.solve_count()} per solve figure, {cfg.repeats} per build figure, "
+        f"{cfg.sweep_repeats} per sweep "
         f"figure, {cfg.micro_repeats} timeit runs per kinematics figure"
         + ("; **--quick: a tiny configuration, its numbers mean nothing**" if quick else ""),
         "",
