@@ -214,6 +214,7 @@ class Solves:
     result: object
     stats: dict
     calls: dict = field(default_factory=dict)
+    key: tuple = ()  # the configuration (Bench.pooled: every solve of it in the run)
 
     @property
     def iterations(self) -> int:
@@ -233,6 +234,8 @@ class Bench:
         self.has_synergies = self._check_synergies()
         self.problems_nlp_g: tuple[float, float] | None = None  # set after the N = 10 table
         self.growth_data: dict | None = None  # set after the growth table
+        # (wall, CPU) of every timed solve, by configuration (see pooled)
+        self.samples: dict[tuple, list[tuple[float, float]]] = {}
 
     def _check_synergies(self) -> bool:
         try:
@@ -300,7 +303,19 @@ class Bench:
             if i + 1 >= k and (r.solve_time > SLOW_SOLVE or sum(walls) >= self.cfg.solve_seconds):
                 break
         calls = {key[7:]: int(v) for key, v in st.items() if key.startswith("n_call_nlp")}
-        return Solves(Summary.of(walls), Summary.of(cpus), Summary.of(fns), r, st, calls)
+        key = (sc.name, sc.n_z, sc.nodes, sc.objective, sc.non_penetration, repr(prob.options))
+        self.samples.setdefault(key, []).extend(zip(walls, cpus, strict=True))
+        return Solves(Summary.of(walls), Summary.of(cpus), Summary.of(fns), r, st, calls, key)
+
+    def pooled(self, s: Solves) -> tuple[Summary, Summary]:
+        """(wall, CPU) over every solve of s's configuration in the run, in any section.
+
+        The target rows are solved in several sections (N = 10 table, growth,
+        optimisations, peer) minutes apart; their pooled median is less at the mercy
+        of one disturbance of the shared machine than any one section's.
+        """
+        walls, cpus = zip(*self.samples[s.key], strict=True)
+        return Summary.of(walls), Summary.of(cpus)
 
 
 def merged_stats(stages: list[dict]) -> dict:
@@ -1374,15 +1389,19 @@ def targets(b: Bench, rep: Report, res: dict) -> None:
     n_z = 5 if b.has_synergies else None
     s10 = T["solves"].get(("tripod", n_z, "j1+j2"))
     if s10 is not None:
+        wall, cpu = b.pooled(s10)
         add("solve, tripod n_z = 5, J1+J2, N = 10: <= 50 ms (median wall)",
-            f"{ms(s10.wall)} ms (CPU {s10.cpu.median * 1e3:.0f} ms)", s10.wall.median <= 0.05,
+            f"{ms(wall)} ms (CPU {cpu.median * 1e3:.0f} ms; {wall.n} solves)",
+            wall.median <= 0.05,
             f"{before['N10'].wall.median * 1e3:.0f} ms" if before else "-")  # fmt: skip
     g1 = G["data"].get((n_z, 1))
     if g1 is not None:
         s1 = g1[1]
+        wall, cpu = b.pooled(s1)
         add("solve, tripod n_z = 5, J1+J2, N = 1: <= 10 ms",
-            f"{ms(s1.wall)} ms (CPU {s1.cpu.median * 1e3:.0f} ms; {s1.iterations} iterations)",
-            s1.wall.median <= 0.01,
+            f"{ms(wall)} ms (CPU {cpu.median * 1e3:.0f} ms; {wall.n} solves; "
+            f"{s1.iterations} iterations)",
+            wall.median <= 0.01,
             f"{before['N1'].wall.median * 1e3:.0f} ms" if before else "-")  # fmt: skip
     worst = max(T["builds"].items(), key=lambda kv: kv[1].median)
     big = max(cfg.nodes)
@@ -1442,9 +1461,12 @@ def targets(b: Bench, rep: Report, res: dict) -> None:
             ok,
         )
     rep.line(
-        "Measured now, on this machine (medians; see the sections below). The last column: "
-        "the same figure with the settings of before the optimisations (IPOPT's defaults, "
-        "cold starts; see 'Optimisations'), measured in this run."
+        "Measured now, on this machine (medians; see the sections below). The two solve "
+        "rows pool every solve of their configuration in the run (the N = 10 table, growth, "
+        "optimisations and peer sections solve it minutes apart), so one disturbance of the "
+        "shared machine does not decide them; the sections report their own medians. The "
+        "last column: the same figure with the settings of before the optimisations "
+        "(IPOPT's defaults, cold starts; see 'Optimisations'), measured in this run."
     )
     rep.line()
     rep.table(["target", "measured", "verdict", "before (same run)"], rows)
