@@ -608,7 +608,7 @@ class GraspProblem:
 
     def parameters(self, obj: GraspObject, q0: np.ndarray, objective: str) -> np.ndarray:
         """The NLP's parameter vector: the object's, q_0 and the weights (w1, w2) of J1, J2."""
-        if objective == "j1":
+        if check_objective(objective) == "j1":
             weights = [1.0, 0.0]
         else:
             weights = [self.options.closure_length**-2, 1.0]

@@ -233,6 +233,8 @@ def test_the_nlp_objective_measures_J1_in_units_of_the_closure_length(solver):
         assert J1 > 1e-4 and J2 > 0.1  # the cold start is far from a grasp
         expected = J1 if objective == "j1" else J1 / ell**2 + J2
         assert float(f(x0, p)) == pytest.approx(expected, rel=1e-12)
+    with pytest.raises(ScenarioError, match="objective must be one of"):
+        prob.parameters(obj, q0, "j2")
     # another unit changes the path, not what a grasp is: both converge, J1 reported in m^2
     other = sc.replace(solver=dataclasses.replace(sc.solver, closure_length=1.0))
     for s in (sc, other):
