@@ -78,9 +78,9 @@ NEW_TOL = {"tol": 1e-10, "acceptable_tol": 1e-8}
 # SolverOptions before the optimisations recorded in "Optimisations": IPOPT's own defaults
 # for the interior-point start and the barrier subproblems, MUMPS choosing its ordering
 # (7), every solve cold-started at its N nodes, J1 in m^2 in the objective J1 + J2
-BEFORE = {"bound_push": 1e-2, "bound_frac": 1e-2, "barrier_tol_factor": 10.0,
-          "mumps_pivot_order": 7, "coarse_start": False, "closure_length": 1.0}  # fmt: skip
 METRES = {"closure_length": 1.0}
+BEFORE = {"bound_push": 1e-2, "bound_frac": 1e-2, "barrier_tol_factor": 10.0,
+          "mumps_pivot_order": 7, "coarse_start": False, **METRES}  # fmt: skip
 # the optimisations, applied one after the other (the last line is pingrasp now)
 STEPS = [
     ("before (IPOPT's defaults, cold start)", BEFORE),

@@ -32,36 +32,6 @@ CLI_MD = DOCS / "cli.md"
 SANTELLO = REPO.parent / "shared" / "data" / "santello_synergies.csv"
 NO_MATRIX = "# its spec names no default basis; PINGRASP_SYNERGIES unset"
 
-# each block: the commands of one code block, in order (the order they run in)
-BLOCKS = [
-    {"commands": [f"pingrasp solve tripod --hand myhand.urdf   {NO_MATRIX}"]},
-    {"commands": ["pingrasp solve tripod --synergies 5 --html tripod.html", "echo $?"]},
-    {"commands": ["pingrasp solve prismatic --full --objective j1"]},
-    {"commands": ["pingrasp solve short.toml --full", "echo $?"]},
-    {"commands": ["pingrasp sweep --grasps tripod --n-z 5 1 --objectives j1+j2 --out sweep"]},
-    {"commands": ["pingrasp show pingrasp-out/tripod_synergy_5_j1+j2"]},
-    {
-        "commands": [
-            "pingrasp analyse pingrasp-out/tripod_synergy_5_j1+j2",
-            "pingrasp analyse pingrasp-out/prismatic_full_all_j1 --mu 1 --normals object",
-        ]
-    },
-    {"commands": ["pingrasp check-hand hand"]},
-    {"commands": ["pingrasp check-hand broken.urdf", "echo $?"], "keep_from": "problems ("},
-    {
-        "commands": [
-            "pingrasp solve nothere.toml",
-            "pingrasp solve tripod --synergies 0",
-            "pingrasp solve tripod --synergies 16",
-            "pingrasp solve tripod --objective j3",
-            "pingrasp check-hand nohand.urdf",
-            "pingrasp show bad",
-            "pingrasp analyse bad2",
-        ],
-        "prepare": "errors",
-    },
-]
-
 
 def setup(folder: Path) -> None:
     """short.toml (the tripod with max_iter = 2) and myhand.urdf (a spec without a basis)."""
@@ -110,10 +80,42 @@ def prepare_errors(folder: Path) -> None:
 
 def relative_paths(text: str, folder: Path) -> str:
     """Absolute paths of the run as a reader would type them from the repository."""
-    for path, short in ((folder, "."), (REPO, "."), (REPO.parent, "..")):
+    for path, prefix in ((folder, ""), (REPO, ""), (REPO.parent, "../")):
         for p in {str(path), str(path.resolve())}:
-            text = text.replace(p + os.sep, "" if short == "." else short + "/")
+            text = text.replace(p + os.sep, prefix)
     return text
+
+
+# each block: the commands of one code block, in order (the order they run in), and what
+# to write into the folder before them
+BLOCKS = [
+    {"commands": [f"pingrasp solve tripod --hand myhand.urdf   {NO_MATRIX}"]},
+    {"commands": ["pingrasp solve tripod --synergies 5 --html tripod.html", "echo $?"]},
+    {"commands": ["pingrasp solve prismatic --full --objective j1"]},
+    {"commands": ["pingrasp solve short.toml --full", "echo $?"]},
+    {"commands": ["pingrasp sweep --grasps tripod --n-z 5 1 --objectives j1+j2 --out sweep"]},
+    {"commands": ["pingrasp show pingrasp-out/tripod_synergy_5_j1+j2"]},
+    {
+        "commands": [
+            "pingrasp analyse pingrasp-out/tripod_synergy_5_j1+j2",
+            "pingrasp analyse pingrasp-out/prismatic_full_all_j1 --mu 1 --normals object",
+        ]
+    },
+    {"commands": ["pingrasp check-hand hand"]},
+    {"commands": ["pingrasp check-hand broken.urdf", "echo $?"], "keep_from": "problems ("},
+    {
+        "commands": [
+            "pingrasp solve nothere.toml",
+            "pingrasp solve tripod --synergies 0",
+            "pingrasp solve tripod --synergies 16",
+            "pingrasp solve tripod --objective j3",
+            "pingrasp check-hand nohand.urdf",
+            "pingrasp show bad",
+            "pingrasp analyse bad2",
+        ],
+        "prepare": prepare_errors,
+    },
+]
 
 
 def run_block(commands: list[str], folder: Path, env: dict, keep_from: str | None = None) -> str:
@@ -155,8 +157,8 @@ def main() -> int:
         setup(folder)
         for block in BLOCKS:
             commands = block["commands"]
-            if block.get("prepare") == "errors":
-                prepare_errors(folder)
+            if "prepare" in block:
+                block["prepare"](folder)
             body = run_block(commands, folder, env, block.get("keep_from"))
             md = replace_block(md, commands[0], body)
             print(f"ran: {commands[0]}")
