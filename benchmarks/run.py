@@ -81,6 +81,9 @@ NEW_TOL = {"tol": 1e-10, "acceptable_tol": 1e-8}
 METRES = {"closure_length": 1.0}
 BEFORE = {"bound_push": 1e-2, "bound_frac": 1e-2, "barrier_tol_factor": 10.0,
           "mumps_pivot_order": 7, "coarse_start": False, **METRES}  # fmt: skip
+# the N-node stage after a 1-node grasp as it first was: barrier parameter 1e-9, IPOPT's
+# bound multipliers (1)
+WARM_BEFORE = {"warm_central": False}
 # the optimisations, applied one after the other (the last line is pingrasp now)
 STEPS = [
     ("before (IPOPT's defaults, cold start)", BEFORE),
@@ -89,8 +92,9 @@ STEPS = [
      {**BEFORE, "mumps_pivot_order": 0, "bound_push": 1e-6, "bound_frac": 1e-6}),
     ("+ barrier_tol_factor = 1000 (all four IPOPT options)",
      {**METRES, "coarse_start": False}),
-    ("+ 1-node start", METRES),
-    ("+ closure_length = 0.06 m (pingrasp now)", {}),
+    ("+ 1-node start", {**METRES, **WARM_BEFORE}),
+    ("+ closure_length = 0.06 m", WARM_BEFORE),
+    ("+ N-node stage on the central path of mu = 1e-16 (pingrasp now)", {}),
 ]  # fmt: skip
 SLOW_SOLVE = 2.0  # [s]: a solve slower than this is repeated at most 3 times
 MAX_SOLVES = 200  # solves of one figure at most (the time floor stops earlier)
@@ -448,8 +452,9 @@ def bench_growth(b: Bench, rep: Report) -> dict:
     rep.line(
         "Tripod, J1 + J2, synergy n_z = 5 and the full model. 'variables' are those IPOPT "
         "optimises (fixed amplitudes removed). 'iterations' of both stages; 'per stage': the "
-        "1-node stage + the N-node one (the N-node stage starts from a grasp and only polishes "
-        "it, so the solve time grows with N through the cost of its few iterations)."
+        "1-node stage + the N-node one (the N-node stage starts from a grasp and only verifies "
+        "it, so the solve time grows with N through the cost of IPOPT's set-up of the N-node "
+        "problem and of those few iterations)."
     )
     rep.line()
     rep.table(
@@ -1177,13 +1182,18 @@ def bench_optimisations(b: Bench, rep: Report) -> dict:
         "synergy NLP at n_z = 10; and the 1-node start replaces most of the N-node "
         "iterations by iterations of a problem N times smaller: the 1-node grasp spread "
         "evenly over the nodes already solves the N-node problem (planes off or at the final "
-        "node), so the N-node stage only polishes it (iterations of the 1-node + the "
+        "node), so the N-node stage only verifies it (iterations of the 1-node + the "
         f"N-node stage on the tripod row: {stage_iterations(last['N10'].result)}); and "
         "closure_length is the unit in which the objective J1 + J2 measures J1 (before: "
         "metres): in metres J1's curvature (~1 per m^2 of gap) is three orders below J2's "
         "(~1 / r^2 for a contact point moving on an object of radius r), IPOPT's Hessian "
         "regularisation followed J2, and the steps that close the contacts were damped to "
-        "a slow linear approach (J down by ~1.5x per iteration over tens of iterations). "
+        "a slow linear approach (J down by ~1.5x per iteration over tens of iterations); "
+        "and without planes the N-node stage, which starts at a grasp, starts IPOPT's bound "
+        "multipliers at mu / slack (their value on the central path) with mu = 1e-16 "
+        "(`warm_central`) instead of at 1 with mu = 1e-9: with multipliers of 1 the "
+        "start's complementarity is the slack of each bound, and IPOPT spent 2 to 3 "
+        "iterations driving it to 0 before it could stop. "
         "The factor sizes are in 'Where the time goes'."
     )
     rep.line()

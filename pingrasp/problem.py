@@ -56,6 +56,9 @@ J2_TOL = 1e-10
 CONSTRAINT_TOL = 1e-8  # largest violation of any constraint (chain [rad, m], coordination, planes)
 # contact points stay outside this fraction of the object's core radius (see _build)
 CORE_FRACTION = 0.5
+# IPOPT's initial barrier parameter for an N-node stage without planes that starts at a
+# grasp (SolverOptions.warm_central); 1e-14 ... 1e-18 gave the same iterations
+CENTRAL_MU_INIT = 1e-16
 
 
 @dataclass
@@ -87,8 +90,11 @@ class SolverOptions:
     ``coarse_start``: a problem with N > 1 nodes and no given start first
     solves the 1-node problem and starts from that grasp, spread evenly over
     the N nodes (see :meth:`GraspProblem.solve`); ``warm_mu_init`` is IPOPT's
-    initial barrier parameter for a solve from such a start (whose constraint
-    multipliers start at 0).  ``closure_length`` [m]: the unit of length of J1
+    initial barrier parameter for a solve from such a start with planes;
+    without planes (``warm_central``) it starts at mu = 1e-16 with the
+    constraint multipliers at 0 and the bound multipliers at mu / slack, their
+    values at a grasp on the central path, so that IPOPT verifies the start
+    in 0 to 2 iterations.  ``closure_length`` [m]: the unit of length of J1
     in the objective J1 + J2 (see the module docstring).  In metres J1's
     curvature (~1 per m^2 of contact gap) is three orders below J2's (~1 / r^2
     for a contact point moving on an object of radius r), and IPOPT's Hessian
@@ -113,6 +119,7 @@ class SolverOptions:
     mumps_pivot_order: int = 0
     coarse_start: bool = True
     warm_mu_init: float = 1e-9
+    warm_central: bool = True
     closure_length: float = 0.06
     extra: dict = field(default_factory=dict)
 
@@ -138,6 +145,15 @@ class SolverOptions:
             opts["mu_init"] = self.warm_mu_init
             if not planes:
                 opts["constr_mult_init_max"] = 0.0
+            if not planes and self.warm_central:
+                # all multipliers are 0 at such a start (J = 0 there): start on the
+                # central path of a tiny mu, bound multipliers mu / slack.  IPOPT's
+                # bound multipliers of 1 make the complementarity the slack of each
+                # bound, and it spent 2-3 iterations driving that to 0.  With planes
+                # the N-node stage has real work to do (the planes' multipliers are
+                # estimated), and a tiny mu lost the box's full-model grasp
+                opts["mu_init"] = CENTRAL_MU_INIT
+                opts["bound_mult_init_method"] = "mu-based"
         opts.update(self.extra)
         return opts
 
@@ -516,7 +532,7 @@ class GraspProblem:
           problem (the same grasp with one step), then the N-node problem from
           that grasp spread evenly over the nodes (:meth:`_lift`), which already
           is a solution when the planes are off or at the final node only, so
-          IPOPT starts with a small barrier parameter and only polishes it.  If
+          IPOPT starts with a small barrier parameter and only verifies it.  If
           the 1-node grasp does not converge, a cold start follows.
         * a cold start (N = 1, or the fallback): no motion, contacts facing the
           object.  With non-interpenetration it has two stages: the grasp without

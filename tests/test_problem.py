@@ -165,7 +165,8 @@ def test_coarse_and_cold_starts_both_grasp_and_say_which_they_were(solver, with_
     _check_converged(rc)
     assert r.info["start"] == "1 node" and [s["stage"] for s in r.info["stages"]] == ["1 node"]
     assert r.info["stages"][0]["nodes"] == 1 and r.info["stages"][0]["converged"]
-    assert r.iterations > r.info["stages"][0]["iterations"]
+    # the N-node stage starts at a grasp with consistent multipliers: it only verifies it
+    assert r.iterations - r.info["stages"][0]["iterations"] <= 2
     assert rc.info["start"] == "cold" and rc.info["stages"] == []
     assert solver.problem(cold)._coarse is None
     prob = solver.problem(sc)

@@ -114,6 +114,7 @@ def test_initial_configuration_places_the_wrist():
         ("bound_push = 0", "bound_push must be a positive number"),
         ("closure_length = -0.06", "closure_length must be a positive number"),
         ("warm_mu = 1e-9", "unknown key"),
+        ('warm_central = "yes"', "warm_central must be true or false"),
     ],
 )
 def test_bad_solver_settings(tmp_path, setting, message):
