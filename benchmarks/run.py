@@ -94,7 +94,7 @@ STEPS = [
      {**METRES, "coarse_start": False}),
     ("+ 1-node start", {**METRES, **WARM_BEFORE}),
     ("+ closure_length = 0.06 m", WARM_BEFORE),
-    ("+ N-node stage on the central path of mu = 1e-16 (pingrasp now)", {}),
+    ("+ N-node stage given the 1-node multipliers (pingrasp now)", {}),
 ]  # fmt: skip
 SLOW_SOLVE = 2.0  # [s]: a solve slower than this is repeated at most 3 times
 MAX_SOLVES = 200  # solves of one figure at most (the time floor stops earlier)
@@ -1189,11 +1189,12 @@ def bench_optimisations(b: Bench, rep: Report) -> dict:
         "(~1 / r^2 for a contact point moving on an object of radius r), IPOPT's Hessian "
         "regularisation followed J2, and the steps that close the contacts were damped to "
         "a slow linear approach (J down by ~1.5x per iteration over tens of iterations); "
-        "and without planes the N-node stage, which starts at a grasp, starts IPOPT's bound "
-        "multipliers at mu / slack (their value on the central path) with mu = 1e-16 "
-        "(`warm_central`) instead of at 1 with mu = 1e-9: with multipliers of 1 the "
-        "start's complementarity is the slack of each bound, and IPOPT spent 2 to 3 "
-        "iterations driving it to 0 before it could stop. "
+        "and without planes the N-node stage is given the 1-node solve's multipliers, carried "
+        "along the chain (`warm_central`; docs/formulation.md, 'How a solve starts'), which "
+        "makes its start a KKT point that IPOPT accepts without an iteration; before, it "
+        "started with the constraint multipliers at 0 and IPOPT's bound multipliers of 1, "
+        "whose complementarity (the slack of each bound) took 2 to 3 iterations to drive "
+        "to 0. "
         "The factor sizes are in 'Where the time goes'."
     )
     rep.line()

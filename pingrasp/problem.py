@@ -56,8 +56,8 @@ J2_TOL = 1e-10
 CONSTRAINT_TOL = 1e-8  # largest violation of any constraint (chain [rad, m], coordination, planes)
 # contact points stay outside this fraction of the object's core radius (see _build)
 CORE_FRACTION = 0.5
-# IPOPT's initial barrier parameter for an N-node stage without planes that starts at a
-# grasp (SolverOptions.warm_central); 1e-14 ... 1e-18 gave the same iterations
+# IPOPT's barrier parameter, and its push of the start into the interior, for an N-node
+# stage without planes that starts at a KKT point (SolverOptions.warm_central)
 CENTRAL_MU_INIT = 1e-16
 
 
@@ -90,11 +90,12 @@ class SolverOptions:
     ``coarse_start``: a problem with N > 1 nodes and no given start first
     solves the 1-node problem and starts from that grasp, spread evenly over
     the N nodes (see :meth:`GraspProblem.solve`); ``warm_mu_init`` is IPOPT's
-    initial barrier parameter for a solve from such a start with planes;
-    without planes (``warm_central``) it starts at mu = 1e-16 with the
-    constraint multipliers at 0 and the bound multipliers at mu / slack, their
-    values at a grasp on the central path, so that IPOPT verifies the start
-    in 0 to 2 iterations.  ``closure_length`` [m]: the unit of length of J1
+    initial barrier parameter for a solve from such a start with planes.
+    Without planes (``warm_central``) the start also carries the 1-node
+    solve's multipliers over (:meth:`GraspProblem._lift_multipliers`), which
+    makes it a KKT point of the N-node problem to the 1-node solve's accuracy,
+    and IPOPT takes it as given (mu = 1e-16, no push into the interior): it
+    stops without an iteration.  ``closure_length`` [m]: the unit of length of J1
     in the objective J1 + J2 (see the module docstring).  In metres J1's
     curvature (~1 per m^2 of contact gap) is three orders below J2's (~1 / r^2
     for a contact point moving on an object of radius r), and IPOPT's Hessian
@@ -146,14 +147,16 @@ class SolverOptions:
             if not planes:
                 opts["constr_mult_init_max"] = 0.0
             if not planes and self.warm_central:
-                # all multipliers are 0 at such a start (J = 0 there): start on the
-                # central path of a tiny mu, bound multipliers mu / slack.  IPOPT's
-                # bound multipliers of 1 make the complementarity the slack of each
-                # bound, and it spent 2-3 iterations driving that to 0.  With planes
-                # the N-node stage has real work to do (the planes' multipliers are
-                # estimated), and a tiny mu lost the box's full-model grasp
+                # the start is a KKT point: the 1-node grasp with its multipliers carried
+                # over (GraspProblem._lift_multipliers); IPOPT takes it as given (tiny mu,
+                # no push of x or of the multipliers into the interior) and stops at
+                # once.  With planes the N-node stage has real work to do (the planes'
+                # multipliers are estimated), and a tiny mu lost the box's full-model grasp
                 opts["mu_init"] = CENTRAL_MU_INIT
-                opts["bound_mult_init_method"] = "mu-based"
+                opts["warm_start_init_point"] = "yes"
+                for key in ("bound_push", "bound_frac", "slack_bound_push",
+                            "slack_bound_frac", "mult_bound_push"):  # fmt: skip
+                    opts[f"warm_start_{key}"] = CENTRAL_MU_INIT
         opts.update(self.extra)
         return opts
 
@@ -221,6 +224,8 @@ class GraspProblem:
         self.solve_stats: list[dict] = []
         # the 1-node problem whose grasp starts a solve over N > 1 nodes (see solve)
         self._coarse = None
+        # (lam_g, lam_x) of the last IPOPT solve (a 1-node grasp's start an N-node stage)
+        self._multipliers = None
         if self.nodes > 1 and self.options.coarse_start:
             coarse_planes = "off" if self.planes == "off" else "final"
             self._coarse = GraspProblem(
@@ -314,17 +319,20 @@ class GraspProblem:
         q_prev = q0
         q_nodes = []
         self._layout = []  # (offset of w_n, offset of a_n, offset of q_n)
+        self._node_rows = []  # first row of each node's rows (chain, then coordination)
         for _ in range(N):
             w, ow = self._var("w", 6, -w_step, w_step)
             a, oa = self._var("a", na, -self._a_step, self._a_step)
             q, oq = self._var("q", nq, q_lo, q_hi)
             self._layout.append((ow, oa, oq))
+            self._node_rows.append(self._row)
             dq_joints = a if S is None else S @ a
             self._add(q - self.kin.integrate(q_prev, ca.vertcat(w, dq_joints)), 0.0, 0.0)
             if S is None:
                 self._coordination(q)
             q_nodes.append(q)
             q_prev = q
+        self._tail_rows = self._row  # the rows after the nodes' (contacts, planes)
         lo, hi = zip(*(surface_bounds(s) for s in self.surfaces), strict=True)
         xi, self._xi_offset = self._var(
             "xi", 2 * len(self.surfaces), np.concatenate(lo), np.concatenate(hi)
@@ -394,6 +402,12 @@ class GraspProblem:
         self._evaluate = ca.Function(
             "evaluate", [x, P], [J1, J2, ca.horzcat(*points), ca.horzcat(*normals)]
         )
+        if self.nodes > 1 and self.options.warm_central:
+            # d integrate(q, v) / dq: carries the final node's costate back along the chain
+            qs, vs = ca.SX.sym("q", m.nq), ca.SX.sym("v", m.nv)
+            self._chain_jacobian = ca.Function(
+                "chain_jacobian", [qs, vs], [ca.jacobian(self.kin.integrate(qs, vs), qs)]
+            )
 
     def _nlpsol(self, planes: bool, warm: bool = False) -> ca.Function:
         opts = {"ipopt": self.options.ipopt(planes, warm), "print_time": False}
@@ -583,7 +597,8 @@ class GraspProblem:
             self.solve_stats += self._coarse.solve_stats
             if coarse.converged:
                 x0 = self._lift(coarse, obj, q0)
-                return self._run(obj, q0, x0, n_z, objective, mode, "1 node", stages)
+                lam = self._lift_multipliers(coarse, q0, x0) if mode == "off" else None
+                return self._run(obj, q0, x0, n_z, objective, mode, "1 node", stages, lam)
             # the 1-node grasp did not converge: a cold start (its time still counts)
         x0 = self.initial_guess(obj, q0)
         if mode != "off":
@@ -592,6 +607,56 @@ class GraspProblem:
             self._guess_planes(x0, obj, first.trajectory)
             stages.append(dict(first.summary(), stage="without planes"))
         return self._run(obj, q0, x0, n_z, objective, mode, "cold", stages)
+
+    def _lift_multipliers(self, coarse: GraspResult, q0: np.ndarray, x0: np.ndarray):
+        """The 1-node grasp's multipliers carried over to its spread start x0 (planes off).
+
+        The result is (lam_g, lam_x) for IPOPT, or None where the 1-node problem's
+        rows do not map onto this one's, or the warm stage does not take multipliers.
+        KKT of the chain q_n = integrate(q_(n-1), u_n) with J at the final node only:
+        the final node's chain multiplier (costate) is the 1-node problem's, as are
+        the multipliers of its coordination rows and of the rows after the nodes
+        (contacts); an earlier node's costate is lambda_n = A_n^T lambda_(n+1), with A_n
+        = d integrate(q_n, u_(n+1)) / dq_n along the spread start (the identity for
+        the joints); coordination rows of earlier nodes get 0.  Bound multipliers:
+        the contacts' and the final posture's are the 1-node problem's, and each
+        node's increment bound multipliers are those of the 1-node increment (exact
+        for the joints, whose costate is the same at every node).  At this start
+        the KKT residual is the 1-node solve's (measured: 5.7e-12 synergy, 7.7e-11
+        full, tripod N = 20), so IPOPT stops without an iteration.
+        """
+        c, N = self._coarse, self.nodes
+        per = self._tail_rows - self._node_rows[-1]  # rows of one node
+        if (
+            not self.options.warm_central
+            or c._tail_rows != per
+            or c._ng - c._tail_rows != self._ng - self._tail_rows
+        ):
+            return None
+        lg1, lx1 = c._multipliers
+        nq = self.hand.model.nq
+        lam_g = np.zeros(self._ng)
+        lam_g[self._tail_rows :] = lg1[c._tail_rows :]
+        lam_g[self._node_rows[-1] : self._tail_rows] = lg1[:per]
+        ow, oa, oq = c._layout[0]
+        v = np.r_[coarse.x[ow : ow + 6], self._joint_increment(coarse.x[oa : oa + self.n_a])] / N
+        lam = lg1[:nq]
+        for n in range(N - 1, 0, -1):  # node n's costate from node n + 1's
+            q_n = x0[self._layout[n - 1][2] : self._layout[n - 1][2] + nq]
+            lam = np.array(self._chain_jacobian(q_n, v)).T @ lam
+            lam_g[self._node_rows[n - 1] : self._node_rows[n - 1] + nq] = lam
+        lam_x = np.zeros(self._nx)
+        lam_x[self.contact_slice] = lx1[c.contact_slice]
+        for w, a, _ in self._layout:
+            lam_x[w : w + 6] = lx1[ow : ow + 6]
+            lam_x[a : a + self.n_a] = lx1[oa : oa + self.n_a]
+        q_N = self._layout[-1][2]
+        lam_x[q_N : q_N + nq] = lx1[oq : oq + nq]
+        return lam_g, lam_x
+
+    def _joint_increment(self, a: np.ndarray) -> np.ndarray:
+        """The joint increments of amplitudes (synergy model) or of joint increments a."""
+        return a if self.S is None else self.S @ a
 
     def _lift(self, coarse: GraspResult, obj: GraspObject, q0: np.ndarray) -> np.ndarray:
         """The 1-node grasp spread evenly over the N nodes: a start that is already a grasp.
@@ -606,7 +671,7 @@ class GraspProblem:
         N, na, nq = self.nodes, self.n_a, self.hand.model.nq
         ow, oa, _ = self._coarse._layout[0]
         w1, a1 = coarse.x[ow : ow + 6], coarse.x[oa : oa + na]
-        v = np.r_[w1, a1 if self.S is None else self.S @ a1]
+        v = np.r_[w1, self._joint_increment(a1)]
         x0 = np.zeros(self._nx)
         traj = [q0]
         for n, (ow, oa, oq) in enumerate(self._layout, start=1):
@@ -630,8 +695,14 @@ class GraspProblem:
             weights = [self.options.closure_length**-2, 1.0]
         return np.concatenate([obj.params(), q0, weights])
 
-    def _run(self, obj, q0, x0, n_z, objective, mode, start, stages) -> GraspResult:
-        """One IPOPT solve from x0; ``stages``: the summaries of the solves before it."""
+    def _run(
+        self, obj, q0, x0, n_z, objective, mode, start, stages, multipliers=None
+    ) -> GraspResult:
+        """One IPOPT solve from x0; ``stages``: the summaries of the solves before it.
+
+        ``multipliers``: (lam_g, lam_x) of the start, for a solve whose IPOPT options
+        take them (the warm, central N-node stage); otherwise IPOPT makes its own.
+        """
         p = self.parameters(obj, q0, objective)
         lbx, ubx, lbg, ubg = self._bounds_for(n_z, objective, mode, x0)
         # a start that already is a grasp (the spread 1-node one) needs no large
@@ -640,7 +711,9 @@ class GraspProblem:
         warm = start == "1 node" and mode != "all"
         solver = self._solvers[mode != "off", warm]
         t0 = time.perf_counter()
-        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        given = {} if multipliers is None else {"lam_g0": multipliers[0], "lam_x0": multipliers[1]}
+        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **given)
+        self._multipliers = (np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel())
         wall = time.perf_counter() - t0 + sum(st["solve_time_s"] for st in stages)
         stats = solver.stats()
         self.solve_stats.append(stats)

@@ -155,6 +155,38 @@ def test_the_spread_1_node_grasp_is_a_feasible_grasp_of_the_N_node_problem(solve
     np.testing.assert_allclose(np.array(points).T, coarse.contact_points, atol=1e-12)
 
 
+def _kkt_residual(prob, x, p, lam_g, lam_x, n_z):
+    """Largest |gradient of the Lagrangian| over the unknowns a solve leaves free."""
+    import casadi as ca
+
+    nlp = prob._nlp
+    lam = ca.SX.sym("lam", nlp["g"].numel())
+    grad = ca.Function(
+        "grad", [nlp["x"], nlp["p"], lam], [ca.gradient(nlp["f"] + ca.dot(lam, nlp["g"]), nlp["x"])]
+    )
+    lbx, ubx, _, _ = prob._bounds_for(n_z, "j1+j2", "off", x)
+    return float(np.abs(np.array(grad(x, p, lam_g)).ravel() + lam_x)[ubx > lbx].max())
+
+
+@pytest.mark.parametrize("n_z", [5, None])
+def test_the_spread_multipliers_make_the_spread_grasp_a_KKT_point(solver, with_santello, n_z):
+    """_lift_multipliers: at the spread start the KKT residual is the 1-node solve's."""
+    sc = Scenario.load("tripod").replace(objective="j1+j2", nodes=6)
+    sc = sc.replace(model="full") if n_z is None else sc.replace(n_z=n_z)
+    prob, obj = solver.problem(sc), sc.make_object()
+    q0 = sc.initial_configuration(prob.hand, prob.synergies)
+    coarse = prob._coarse.solve(obj, q0, n_z=n_z, objective="j1+j2")
+    x0 = prob._lift(coarse, obj, q0)
+    lam_g, lam_x = prob._lift_multipliers(coarse, q0, x0)
+    p = prob.parameters(obj, q0, "j1+j2")
+    residual = _kkt_residual(prob, x0, p, lam_g, lam_x, n_z)
+    without = _kkt_residual(prob, x0, p, 0 * lam_g, 0 * lam_x, n_z)
+    assert residual <= 1e-10 and residual < without  # 1e-10: IPOPT's tol
+    c = prob._coarse
+    one_node = _kkt_residual(c, coarse.x, c.parameters(obj, q0, "j1+j2"), *c._multipliers, n_z)
+    assert residual == pytest.approx(one_node, rel=1e-3, abs=1e-13)
+
+
 def test_coarse_and_cold_starts_both_grasp_and_say_which_they_were(solver, with_santello):
     import dataclasses
 
@@ -165,8 +197,8 @@ def test_coarse_and_cold_starts_both_grasp_and_say_which_they_were(solver, with_
     _check_converged(rc)
     assert r.info["start"] == "1 node" and [s["stage"] for s in r.info["stages"]] == ["1 node"]
     assert r.info["stages"][0]["nodes"] == 1 and r.info["stages"][0]["converged"]
-    # the N-node stage starts at a grasp with consistent multipliers: it only verifies it
-    assert r.iterations - r.info["stages"][0]["iterations"] <= 2
+    # the N-node stage starts at a KKT point (the 1-node grasp and its multipliers, spread)
+    assert r.iterations == r.info["stages"][0]["iterations"]
     assert rc.info["start"] == "cold" and rc.info["stages"] == []
     assert solver.problem(cold)._coarse is None
     prob = solver.problem(sc)
