@@ -710,11 +710,11 @@ class GraspProblem:
         # knows nothing of, so it starts those like a cold start
         warm = start == "1 node" and mode != "all"
         solver = self._solvers[mode != "off", warm]
-        t0 = time.perf_counter()
         given = {} if multipliers is None else {"lam_g0": multipliers[0], "lam_x0": multipliers[1]}
+        t0 = time.perf_counter()
         sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **given)
-        self._multipliers = (np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel())
         wall = time.perf_counter() - t0 + sum(st["solve_time_s"] for st in stages)
+        self._multipliers = (np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel())
         stats = solver.stats()
         self.solve_stats.append(stats)
         x = np.array(sol["x"]).ravel()
