@@ -224,7 +224,7 @@ class GraspProblem:
         self.solve_stats: list[dict] = []
         # the 1-node problem whose grasp starts a solve over N > 1 nodes (see solve)
         self._coarse = None
-        # (lam_g, lam_x) of the last IPOPT solve (a 1-node grasp's start an N-node stage)
+        # IPOPT's (lam_g, lam_x) of the last solve (a 1-node problem's start the N-node stage)
         self._multipliers = None
         if self.nodes > 1 and self.options.coarse_start:
             coarse_planes = "off" if self.planes == "off" else "final"
@@ -633,13 +633,13 @@ class GraspProblem:
             or c._ng - c._tail_rows != self._ng - self._tail_rows
         ):
             return None
-        lg1, lx1 = c._multipliers
+        lg1, lx1 = (np.array(m).ravel() for m in c._multipliers)
         nq = self.hand.model.nq
         lam_g = np.zeros(self._ng)
         lam_g[self._tail_rows :] = lg1[c._tail_rows :]
         lam_g[self._node_rows[-1] : self._tail_rows] = lg1[:per]
         ow, oa, oq = c._layout[0]
-        v = np.r_[coarse.x[ow : ow + 6], self._joint_increment(coarse.x[oa : oa + self.n_a])] / N
+        v = self._coarse_increment(coarse) / N
         lam = lg1[:nq]
         for n in range(N - 1, 0, -1):  # node n's costate from node n + 1's
             q_n = x0[self._layout[n - 1][2] : self._layout[n - 1][2] + nq]
@@ -654,9 +654,11 @@ class GraspProblem:
         lam_x[q_N : q_N + nq] = lx1[oq : oq + nq]
         return lam_g, lam_x
 
-    def _joint_increment(self, a: np.ndarray) -> np.ndarray:
-        """The joint increments of amplitudes (synergy model) or of joint increments a."""
-        return a if self.S is None else self.S @ a
+    def _coarse_increment(self, coarse: GraspResult) -> np.ndarray:
+        """The 1-node grasp's increment u_1 = [w_1; joint increments] (Pinocchio's v)."""
+        ow, oa, _ = self._coarse._layout[0]
+        a1 = coarse.x[oa : oa + self.n_a]
+        return np.r_[coarse.x[ow : ow + 6], a1 if self.S is None else self.S @ a1]
 
     def _lift(self, coarse: GraspResult, obj: GraspObject, q0: np.ndarray) -> np.ndarray:
         """The 1-node grasp spread evenly over the N nodes: a start that is already a grasp.
@@ -671,7 +673,7 @@ class GraspProblem:
         N, na, nq = self.nodes, self.n_a, self.hand.model.nq
         ow, oa, _ = self._coarse._layout[0]
         w1, a1 = coarse.x[ow : ow + 6], coarse.x[oa : oa + na]
-        v = np.r_[w1, self._joint_increment(a1)]
+        v = self._coarse_increment(coarse)
         x0 = np.zeros(self._nx)
         traj = [q0]
         for n, (ow, oa, oq) in enumerate(self._layout, start=1):
@@ -714,7 +716,7 @@ class GraspProblem:
         t0 = time.perf_counter()
         sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **given)
         wall = time.perf_counter() - t0 + sum(st["solve_time_s"] for st in stages)
-        self._multipliers = (np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel())
+        self._multipliers = (sol["lam_g"], sol["lam_x"])  # read by _lift_multipliers
         stats = solver.stats()
         self.solve_stats.append(stats)
         x = np.array(sol["x"]).ravel()

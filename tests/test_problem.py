@@ -183,7 +183,8 @@ def test_the_spread_multipliers_make_the_spread_grasp_a_KKT_point(solver, with_s
     without = _kkt_residual(prob, x0, p, 0 * lam_g, 0 * lam_x, n_z)
     assert residual <= 1e-10 and residual < without  # 1e-10: IPOPT's tol
     c = prob._coarse
-    one_node = _kkt_residual(c, coarse.x, c.parameters(obj, q0, "j1+j2"), *c._multipliers, n_z)
+    lg1, lx1 = (np.array(m).ravel() for m in c._multipliers)
+    one_node = _kkt_residual(c, coarse.x, c.parameters(obj, q0, "j1+j2"), lg1, lx1, n_z)
     assert residual == pytest.approx(one_node, rel=1e-3, abs=1e-13)
 
 
