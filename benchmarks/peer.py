@@ -29,8 +29,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import minimize
 
-from pingrasp.objects import Sphere
-from pingrasp.problem import CORE_FRACTION, GraspProblem
+from pingrasp.model.objects import Sphere
+from pingrasp.nlp.problem import CORE_FRACTION, GraspProblem
 
 
 def surface_point(surface, xi) -> tuple[np.ndarray, np.ndarray]:

@@ -67,9 +67,9 @@ from measure import (  # noqa: E402
 )
 from peer import SlsqpPeer  # noqa: E402
 
-from pingrasp.kinematics import SymbolicKinematics  # noqa: E402
-from pingrasp.problem import GraspProblem, SolverOptions  # noqa: E402
-from pingrasp.scenario import Scenario, Solver  # noqa: E402
+from pingrasp.model.kinematics import SymbolicKinematics  # noqa: E402
+from pingrasp.nlp.problem import GraspProblem, SolverOptions  # noqa: E402
+from pingrasp.study.scenario import Scenario, Solver  # noqa: E402
 
 GRASPS = ("tripod", "prismatic")
 OBJECTIVES = ("j1+j2", "j1")
@@ -720,8 +720,8 @@ def bench_peer(b: Bench, rep: Report) -> dict:
 class SweepProbes:
     """Time spent in the sweep's per-row post-processing (in-process runs only).
 
-    Wraps ``pingrasp.sweep.analyse_result`` (the grasp analysis) and
-    ``pingrasp.scenario.verify_grasp`` (coal's check) with timers; with
+    Wraps ``pingrasp.study.sweep.analyse_result`` (the grasp analysis) and
+    ``pingrasp.study.scenario.verify_grasp`` (coal's check) with timers; with
     ``linf=True`` the analysis computes the L-infinity hull of every row, as the
     sweep did before (``compute_linf=True``; the sweep now asks ``"if_closure"``).
     """
@@ -747,12 +747,12 @@ class SweepProbes:
         self._undo.append((module, name, original))
 
     def __enter__(self) -> SweepProbes:
-        import pingrasp.scenario
-        import pingrasp.sweep
+        import pingrasp.study.scenario
+        import pingrasp.study.sweep
 
-        self._wrap(pingrasp.sweep, "analyse_result", "analysis",
+        self._wrap(pingrasp.study.sweep, "analyse_result", "analysis",
                    **({"compute_linf": True} if self.linf else {}))  # fmt: skip
-        self._wrap(pingrasp.scenario, "verify_grasp", "verification")
+        self._wrap(pingrasp.study.scenario, "verify_grasp", "verification")
         return self
 
     def __exit__(self, *exc) -> None:
@@ -779,7 +779,7 @@ def process_and_children_cpu() -> float:
 
 def run_sweeps(b: Bench, jobs: int, settings: dict | None, linf: bool | None) -> dict:
     """``run_sweep`` of Tables 1 and 2, repeated; wall times and the last run's breakdown."""
-    from pingrasp.sweep import run_sweep, total_build_time
+    from pingrasp.study.sweep import run_sweep, total_build_time
 
     cfg = b.cfg
     overrides = None if settings is None else {"solver": SolverOptions(**settings)}

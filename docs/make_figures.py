@@ -13,8 +13,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from pingrasp.figures import grasp_figure
-from pingrasp.scenario import Scenario, Solver
+from pingrasp.study.scenario import Scenario, Solver
+from pingrasp.viz.figures import grasp_figure
 
 HERE = Path(__file__).resolve().parent
 SANTELLO = HERE.parents[1] / "shared" / "data" / "santello_synergies.csv"

@@ -29,7 +29,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 DOCS = Path(__file__).resolve().parent
 REPO = DOCS.parent
 sys.path.insert(0, str(REPO))
-from pingrasp.hand import load_hand  # noqa: E402
+from pingrasp.model.hand import load_hand  # noqa: E402
 
 HANDS = ("hand", "paradigmatic")
 POSTURE_FROM = "hand"  # pictures: the middle of this hand's ranges, on every hand

@@ -48,9 +48,9 @@ import numpy as np
 DOCS = Path(__file__).resolve().parent
 REPO = DOCS.parent
 sys.path.insert(0, str(REPO))
-from pingrasp.problem import J1_TOL, J2_TOL  # noqa: E402
+from pingrasp.nlp.problem import J1_TOL, J2_TOL  # noqa: E402
 from pingrasp.result import GraspResult, atomic_write_text  # noqa: E402
-from pingrasp.sweep import (  # noqa: E402
+from pingrasp.study.sweep import (  # noqa: E402
     PAPER_TABLE_NAMES,
     PAPER_TABLES,
     grasp_markdown,
@@ -258,8 +258,8 @@ def diagnose(result: GraspResult, hand) -> dict:
     """Facts about a result: open contacts, active joint limits and bounds, digit ends."""
     import casadi as ca
 
-    from pingrasp.objects import make_object
-    from pingrasp.problem import ReachBounds
+    from pingrasp.model.objects import make_object
+    from pingrasp.nlp.problem import ReachBounds
 
     obj = make_object(result.object)
     P = ca.DM(obj.params())
@@ -399,7 +399,7 @@ def failures(name: str, rows: list[dict], hand, unconstrained: list | None = Non
 
 def figures(runs: dict[str, list[dict]]) -> list[str]:
     """The Figure 4 case (constraints off and on) and the box/capsule grasps; returns notes."""
-    from pingrasp.figures import grasp_figure
+    from pingrasp.viz.figures import grasp_figure
 
     notes = []
     key = "prismatic__synergy__nz15__j1"
@@ -522,7 +522,7 @@ def main(argv=None) -> int:
         print(f"synergy matrix not found: {csv} (give --synergies or $PINGRASP_SYNERGIES)",
               file=sys.stderr)  # fmt: skip
         return 2
-    from pingrasp.hand import Hand
+    from pingrasp.model.hand import Hand
 
     runs, summaries, diag = {}, {}, {}
     hand = Hand("hand")

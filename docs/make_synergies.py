@@ -17,7 +17,7 @@
 3. Principal angles between the derived and Santello's first-k subspaces,
    k = 1 ... 6 (scipy.linalg.subspace_angles), on the paradigmatic hand (where
    Santello's matrix applies exactly) and, for reference, the human hand.
-4. The sweep of the paper's Tables 1 and 2 (pingrasp.sweep.run_sweep: prismatic
+4. The sweep of the paper's Tables 1 and 2 (pingrasp.study.sweep.run_sweep: prismatic
    and tripod, n_z = 15 ... 1, J1+J2 and only J1, on urdf/hand.urdf) with the
    derived basis and with Santello's, both run here with the same code (rows in
    docs/synergies/sweep-derived/ and sweep-santello/; an interrupted run resumes;
@@ -48,12 +48,12 @@ import numpy as np
 DOCS = Path(__file__).resolve().parent
 REPO = DOCS.parent
 sys.path.insert(0, str(REPO))
-from pingrasp.cli import main as pingrasp_main  # noqa: E402
-from pingrasp.hand import Hand  # noqa: E402
-from pingrasp.problem import J1_TOL, J2_TOL  # noqa: E402
+from pingrasp.cli.main import main as pingrasp_main  # noqa: E402
+from pingrasp.model.hand import Hand  # noqa: E402
+from pingrasp.nlp.problem import J1_TOL, J2_TOL  # noqa: E402
 from pingrasp.result import atomic_write_text  # noqa: E402
-from pingrasp.sweep import read_row, run_sweep  # noqa: E402
-from pingrasp.synergies import map_onto_hand, read_synergies  # noqa: E402
+from pingrasp.study.sweep import read_row, run_sweep  # noqa: E402
+from pingrasp.synergies.basis import map_onto_hand, read_synergies  # noqa: E402
 
 OUT = DOCS / "synergies"
 MD = DOCS / "synergies.md"
@@ -243,7 +243,7 @@ def _mark(v: bool | None) -> str:
 
 
 def sweep_section(rows: dict[str, dict[str, dict]]) -> tuple[str, str, dict]:
-    from pingrasp.sweep import row_stem
+    from pingrasp.study.sweep import row_stem
 
     lines, table, summary = [], [], {}
     table.append(["grasp", "n_z", "objective", "basis", "converged", "status", "J1_m2", "J2"])
@@ -422,7 +422,8 @@ def write_md(hands, santello: Path, var_md, cap_md, ang_md, sweep_md, verdict) -
             "five-finger, each with spheres, boxes, cylinders and capsules of everyday sizes "
             "(marbles and pens for the pinch up to apples and bottles for the whole hand), "
             "placed in front of the hand's grasp frame (computed from the contact links at the "
-            "rest posture; see the docstring of `pingrasp.derive`). Every grasp is solved with "
+            "rest posture; see the docstring of `pingrasp.study.derive`). Every grasp is solved "
+            "with "
             "the full joint model, J1 + J2, the spec's coordination (DIP = 2/3 PIP, MCP bands) "
             f"at each of N = {fam['nodes']} nodes, non_penetration = "
             f'"{fam["non_penetration"]}", started from the rest posture (the 1-node grasp, '
@@ -522,7 +523,7 @@ def write_md(hands, santello: Path, var_md, cap_md, ang_md, sweep_md, verdict) -
         "![Variance explained and principal angles](synergies/synergies.png)",
         "## The Tables 1 and 2 sweep with each basis",
         _p(
-            "`pingrasp.sweep.run_sweep` on urdf/hand.urdf: the prismatic grasp of a cylinder "
+            "`pingrasp.study.sweep.run_sweep` on urdf/hand.urdf: the prismatic grasp of a cylinder "
             "(Table 1) and the tripod grasp of a sphere (Table 2), n_z = 15 ... 1, J1 + J2 and "
             "J1 alone, plus the full joint model; the same scenarios, code and solver settings "
             "for both bases, each synergy solve starting from its basis's mean posture. "

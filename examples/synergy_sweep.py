@@ -5,13 +5,13 @@
 Prints one table row per n_z (default 15 8 4 2 1), as in the paper's Table 2.  One Solver
 builds one NLP for all of them (n_z only changes bounds) and one for the full model.
 Synergies: $PINGRASP_SYNERGIES (e.g. Santello's), else the hand's default basis.
-The whole sweep of the paper is `pingrasp sweep` (pingrasp.sweep.run_sweep).
+The whole sweep of the paper is `pingrasp sweep` (pingrasp.study.sweep.run_sweep).
 """
 
 import sys
 
 from pingrasp import Scenario, Solver
-from pingrasp.synergies import find_synergies
+from pingrasp.synergies.basis import find_synergies
 
 n_z_values = [int(a) for a in sys.argv[1:]] or [15, 8, 4, 2, 1]
 scenario = Scenario.load("tripod")

@@ -4,14 +4,14 @@
 
 Synergies: $PINGRASP_SYNERGIES (e.g. Santello's), else the hand's default basis
 (urdf/hand.synergies.csv).
-Writes an HTML scene (default: tripod_sphere.html next to this script) if pingrasp.viz is there.
+Writes an HTML scene (default: tripod_sphere.html next to this script).
 """
 
 import sys
 from pathlib import Path
 
 from pingrasp import Scenario, Solver
-from pingrasp.synergies import find_synergies
+from pingrasp.synergies.basis import find_synergies
 
 scenario = Scenario.load("tripod")  # built-in scenarios/tripod.toml: a 6 cm sphere
 if find_synergies(hand=scenario.hand) is not None:
@@ -30,9 +30,9 @@ print(f"coal: contact gap {result.verification['max_contact_gap']:.2e} m, ", end
 print(f"penetration {result.verification['max_penetration']:.2e} m")
 
 try:
-    from pingrasp.viz import export_html
+    from pingrasp.viz.html import export_html
 except ImportError:
-    print("pingrasp.viz is not available: no HTML scene written")
+    print("pingrasp.viz.html is not available: no HTML scene written")
 else:
     out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).with_suffix(".html")
     print(f"wrote {export_html(result, out, hand=solver.hand(scenario))}")

@@ -16,13 +16,13 @@ from .exceptions import (
     SynergyError,
     UnsupportedJointError,
 )
-from .hand import Hand, HandSpec, load_hand
-from .kinematics import SymbolicKinematics
-from .objects import Cylinder, GraspObject, Sphere
-from .problem import GraspProblem, ReachBounds, SolverOptions
+from .model.hand import Hand, HandSpec, load_hand
+from .model.kinematics import SymbolicKinematics
+from .model.objects import Cylinder, GraspObject, Sphere
+from .nlp.problem import GraspProblem, ReachBounds, SolverOptions
 from .result import GraspResult
-from .scenario import Scenario, Solver, solve
-from .synergies import SynergyBasis, load_synergies, map_onto_hand
+from .study.scenario import Scenario, Solver, solve
+from .synergies.basis import SynergyBasis, load_synergies, map_onto_hand
 
 __version__ = "0.1.0"
 

@@ -1,5 +1,5 @@
 """``python -m pingrasp``: the same as the ``pingrasp`` command."""
 
-from .cli import main
+from .cli.main import main
 
 raise SystemExit(main())

@@ -18,8 +18,8 @@ import matplotlib.image as mimage
 import numpy as np
 import pytest
 
-from pingrasp import viz
 from pingrasp.result import GraspResult
+from pingrasp.viz import html as viz
 
 CHROMIUM = shutil.which("chromium")
 needs_chromium = pytest.mark.skipif(

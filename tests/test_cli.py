@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from pingrasp import cli
-from pingrasp.cli import main
+from pingrasp.cli import main as cli
+from pingrasp.cli.main import main
 
 REPO = Path(__file__).resolve().parents[1]
 SUBCOMMANDS = ["solve", "sweep", "show", "check-hand", "analyse", "synergies"]
@@ -186,10 +186,10 @@ def test_solve_without_a_synergy_matrix(capsys, monkeypatch, tmp_path):
 
 
 def test_solve_missing_export_module_fails_before_solving(capsys, monkeypatch, tmp_path):
-    monkeypatch.setitem(sys.modules, "pingrasp.figures", None)  # import fails
+    monkeypatch.setitem(sys.modules, "pingrasp.viz.figures", None)  # import fails
     argv = ["solve", "tripod", "--full", "--out", str(tmp_path), "--png", str(tmp_path / "f.png")]
     assert main(argv) == 2
-    one_line_error(capsys, "--png", "pingrasp.figures")
+    one_line_error(capsys, "--png", "pingrasp.viz.figures")
     assert not list(tmp_path.iterdir())
 
 
@@ -215,9 +215,9 @@ def test_show_summary(capsys, saved, suffix):
 
 def test_show_html(capsys, saved, tmp_path):
     html = tmp_path / "scene.html"
-    if not has_module("pingrasp.viz"):
+    if not has_module("pingrasp.viz.html"):
         assert main(["show", str(saved), "--html", str(html)]) == 2
-        one_line_error(capsys, "pingrasp.viz")
+        one_line_error(capsys, "pingrasp.viz.html")
         return
     assert main(["show", str(saved), "--html", str(html)]) == 0
     assert html.is_file() and html.stat().st_size > 1000
@@ -226,9 +226,9 @@ def test_show_html(capsys, saved, tmp_path):
 
 def test_show_png(capsys, saved, tmp_path):
     png = tmp_path / "grasp.png"
-    if not has_module("pingrasp.figures"):
+    if not has_module("pingrasp.viz.figures"):
         assert main(["show", str(saved), "--png", str(png)]) == 2
-        one_line_error(capsys, "pingrasp.figures")
+        one_line_error(capsys, "pingrasp.viz.figures")
         return
     assert main(["show", str(saved), "--png", str(png)]) == 0
     assert png.is_file()
@@ -274,7 +274,7 @@ def test_analyse_uses_the_result_normals_as_inward_normals(saved):
     """The stored finger normals point into the object: quality.py's convention as they are."""
     import numpy as np
 
-    from pingrasp.objects import make_object
+    from pingrasp.model.objects import make_object
     from pingrasp.result import GraspResult
 
     r = GraspResult.load(saved)
@@ -367,7 +367,7 @@ def test_check_hand_lists_problems(capsys, tmp_path, with_santello):
 
 
 def test_sweep_tiny(capsys, tmp_path, with_santello):
-    pytest.importorskip("pingrasp.sweep")
+    pytest.importorskip("pingrasp.study.sweep")
     argv = ["sweep", "--grasps", "tripod", "--n-z", "3", "--objectives", "j1", "--no-full"]
     assert main([*argv, "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out

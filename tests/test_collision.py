@@ -9,10 +9,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from pingrasp.collision import PENETRATION_TOLERANCE, SeparationConstraints, hand_primitives
-from pingrasp.hand import Hand
-from pingrasp.objects import Box, Capsule, Cylinder, Sphere, rotation_from_rpy
-from pingrasp.scenario import Scenario
+from pingrasp.model.hand import Hand
+from pingrasp.model.objects import Box, Capsule, Cylinder, Sphere, rotation_from_rpy
+from pingrasp.nlp.collision import PENETRATION_TOLERANCE, SeparationConstraints, hand_primitives
+from pingrasp.study.scenario import Scenario
 
 RNG = np.random.default_rng(11)
 OBJECTS = [

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from pingrasp.contacts import facing_angle, surface_bounds, surface_point_numeric
-from pingrasp.hand import ContactSurface, Hand
+from pingrasp.model.contacts import facing_angle, surface_bounds, surface_point_numeric
+from pingrasp.model.hand import ContactSurface, Hand
 
 
 def _surface(kind, radius=0.01, half=0.02, placement=None):

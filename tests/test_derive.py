@@ -10,8 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pingrasp.cli import main
-from pingrasp.derive import (
+from pingrasp.cli.main import main
+from pingrasp.exceptions import ScenarioError, SpecError, SynergyError
+from pingrasp.model.hand import Hand, HandSpec
+from pingrasp.nlp.problem import J1_TOL, J2_TOL
+from pingrasp.study.derive import (
     DEFAULT_FAMILY,
     Family,
     FamilyError,
@@ -21,11 +24,8 @@ from pingrasp.derive import (
     principal_components,
     write_basis,
 )
-from pingrasp.exceptions import ScenarioError, SpecError, SynergyError
-from pingrasp.hand import Hand, HandSpec
-from pingrasp.problem import J1_TOL, J2_TOL
-from pingrasp.scenario import Scenario, Solver
-from pingrasp.synergies import (
+from pingrasp.study.scenario import Scenario, Solver
+from pingrasp.synergies.basis import (
     ENV_VAR,
     SynergyBasis,
     default_synergy_path,

@@ -1,4 +1,4 @@
-"""The director formulation (pingrasp.director) against Pinocchio, and its own consistency.
+"""The director formulation (pingrasp.model.director) against Pinocchio, and its own consistency.
 
 The director model is built from yourdfpy's parse of the URDF; Pinocchio appears
 here only as the reference it is compared with.  Wrist increments of F_d are in
@@ -15,9 +15,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pingrasp.director import DirectorModel, exp_so3
 from pingrasp.exceptions import HandFileError, UnsupportedJointError
-from pingrasp.hand import Hand
+from pingrasp.model.director import DirectorModel, exp_so3
+from pingrasp.model.hand import Hand
 
 URDF_DIR = Path(__file__).resolve().parents[1] / "urdf"
 HANDS = ("hand.urdf", "paradigmatic.urdf")

@@ -1,4 +1,4 @@
-"""pingrasp.figures: PNG figures of grasp postures (matplotlib Agg, no display)."""
+"""pingrasp.viz.figures: PNG figures of grasp postures (matplotlib Agg, no display)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,10 @@ import matplotlib.image as mimage
 import numpy as np
 import pytest
 
-from pingrasp import figures, viz
 from pingrasp.exceptions import HandFileError, PingraspError
 from pingrasp.result import GraspResult
+from pingrasp.viz import figures
+from pingrasp.viz import html as viz
 
 SANTELLO = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "santello_synergies.csv"
 
@@ -20,7 +21,7 @@ SANTELLO = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "san
 def grasps() -> list[GraspResult]:
     """Real solves: tripod (n_z = 15, or the full model without the Santello matrix)
     and prismatic (n_z = 5, or the full model)."""
-    from pingrasp.scenario import Scenario, Solver
+    from pingrasp.study.scenario import Scenario, Solver
 
     solver = Solver()
     out = []
@@ -120,7 +121,7 @@ def test_bad_input(grasps, tmp_path):
 def test_every_polygon_is_a_quad(grasps):
     """matplotlib pads polygons of mixed vertex counts with uninitialised values, which
     made its autoscaling fail now and then (the regression behind this test)."""
-    from pingrasp.hand import Hand
+    from pingrasp.model.hand import Hand
 
     for r in grasps:  # a sphere and a cylinder, the palm box and the finger tubes
         faces = figures.posture_faces(r, Hand(r.urdf))

@@ -20,7 +20,7 @@ from pingrasp.exceptions import (
     SpecError,
     UnsupportedJointError,
 )
-from pingrasp.hand import Hand, HandSpec, RatioCoupling, SynergyLink, load_hand
+from pingrasp.model.hand import Hand, HandSpec, RatioCoupling, SynergyLink, load_hand
 
 REPO = Path(__file__).resolve().parents[1]
 URDF_DIR = REPO / "urdf"

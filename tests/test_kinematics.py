@@ -8,8 +8,8 @@ import pinocchio as pin
 import pytest
 
 from pingrasp.exceptions import UnsupportedJointError
-from pingrasp.hand import load_hand
-from pingrasp.kinematics import SymbolicKinematics, check_supported
+from pingrasp.model.hand import load_hand
+from pingrasp.model.kinematics import SymbolicKinematics, check_supported
 
 HANDS = ("hand", "paradigmatic")
 N_CONFIGS = 100

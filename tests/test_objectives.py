@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from pingrasp.exceptions import ScenarioError
-from pingrasp.objectives import check_objective, contact_closure, tangential_contact
-from pingrasp.objects import Cylinder, Sphere, rotation_from_rpy
+from pingrasp.model.objects import Cylinder, Sphere, rotation_from_rpy
+from pingrasp.nlp.objectives import check_objective, contact_closure, tangential_contact
 
 
 def _dm(v):

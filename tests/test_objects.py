@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pingrasp.exceptions import ScenarioError
-from pingrasp.objects import Box, Capsule, Cylinder, Sphere, make_object, rotation_from_rpy
+from pingrasp.model.objects import Box, Capsule, Cylinder, Sphere, make_object, rotation_from_rpy
 
 RNG = np.random.default_rng(7)
 

@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pingrasp.hand import load_hand
+from pingrasp.model.hand import load_hand
 
 PI = math.pi
 MM = 1e-3

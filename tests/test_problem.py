@@ -9,9 +9,9 @@ import pinocchio as pin
 import pytest
 
 from pingrasp.exceptions import ScenarioError
-from pingrasp.objects import Cylinder, Sphere
-from pingrasp.problem import J1_TOL, J2_TOL, GraspProblem
-from pingrasp.scenario import Scenario
+from pingrasp.model.objects import Cylinder, Sphere
+from pingrasp.nlp.problem import J1_TOL, J2_TOL, GraspProblem
+from pingrasp.study.scenario import Scenario
 
 GRASPS = ["tripod", "prismatic"]
 SUBSET = [(nz, "j1") for nz in (15, 5, 1)] + [(nz, "j1+j2") for nz in (15, 5)]
@@ -212,7 +212,7 @@ def test_coarse_and_cold_starts_both_grasp_and_say_which_they_were(solver, with_
 
 
 def test_planes_at_every_node_keep_the_whole_reach_out_of_the_object(solver):
-    from pingrasp.verify import link_distances
+    from pingrasp.analysis.verify import link_distances
 
     sc = Scenario.load("tripod").replace(model="full", objective="j1+j2", non_penetration="all")
     r = solver.solve(sc)

@@ -1,4 +1,4 @@
-"""Tests of pingrasp.quality: grasp matrix, friction cones, GWS metrics."""
+"""Tests of pingrasp.analysis.quality: grasp matrix, friction cones, GWS metrics."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
-from pingrasp.quality import (
+from pingrasp.analysis.quality import (
     MAX_MINKOWSKI_POINTS,
     GraspQuality,
     _hull_metrics,

@@ -7,12 +7,12 @@ import pytest
 
 from pingrasp.exceptions import PingraspError
 from pingrasp.result import GraspResult, atomic_write_text
-from pingrasp.scenario import Scenario
+from pingrasp.study.scenario import Scenario
 
 
 @pytest.fixture(scope="module")
 def result(solver=None):
-    from pingrasp.scenario import Solver
+    from pingrasp.study.scenario import Solver
 
     return Solver().solve(Scenario.load("tripod").replace(model="full", objective="j1"))
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from pingrasp.exceptions import ScenarioError, SynergyError
-from pingrasp.problem import SolverOptions
-from pingrasp.scenario import Scenario, Solver, resolve_scenario_path, solve
+from pingrasp.nlp.problem import SolverOptions
+from pingrasp.study.scenario import Scenario, Solver, resolve_scenario_path, solve
 
 
 def test_builtin_scenarios_load():
@@ -124,7 +124,7 @@ def test_bad_solver_settings(tmp_path, setting, message):
 
 
 def test_solver_settings_are_read():
-    from pingrasp.scenario import _dataclass_from
+    from pingrasp.study.scenario import _dataclass_from
 
     opts = _dataclass_from(SolverOptions, {"tol": 1, "coarse_start": False}, "[solver]")
     assert opts.tol == 1.0 and isinstance(opts.tol, float) and opts.coarse_start is False

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pytest
 
-from pingrasp.objects import Box, Capsule
-from pingrasp.scenario import Scenario
-from pingrasp.sweep import analyse_result
+from pingrasp.model.objects import Box, Capsule
+from pingrasp.study.scenario import Scenario
+from pingrasp.study.sweep import analyse_result
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = {"box": Box, "capsule": Capsule}
@@ -63,7 +63,7 @@ def test_full_model_grasp_converges(solver, name):
 
 def test_solve_non_penetration_option(tmp_path):
     """``pingrasp solve --non-penetration`` overrides the scenario's setting (full model: fast)."""
-    from pingrasp.cli import main
+    from pingrasp.cli.main import main
     from pingrasp.result import GraspResult
 
     for mode, expected in ((None, "final"), ("off", "off")):

@@ -1,4 +1,5 @@
-"""The sweep (pingrasp.sweep): atomic rows, resuming, invalidation, failures, jobs, tables, plot,
+"""The sweep (pingrasp.study.sweep): atomic rows, resuming, invalidation, failures, jobs,
+tables, plot,
 and the grasp analysis of every row (force closure, epsilon L1 / Linf, GWS volume).
 
 Tiny sweeps of the tripod grasp: the full joint model (needs no synergy matrix) and
@@ -14,12 +15,12 @@ from pathlib import Path
 
 import pytest
 
-from pingrasp import sweep
-from pingrasp.objects import make_object
-from pingrasp.problem import SolverOptions
-from pingrasp.quality import analyse_grasp
+from pingrasp.analysis.quality import analyse_grasp
+from pingrasp.model.objects import make_object
+from pingrasp.nlp.problem import SolverOptions
 from pingrasp.result import GraspResult
-from pingrasp.scenario import Solver
+from pingrasp.study import sweep
+from pingrasp.study.scenario import Solver
 
 CSV = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "santello_synergies.csv"
 needs_csv = pytest.mark.skipif(not CSV.is_file(), reason=f"{CSV} (Santello matrix) not here")

@@ -11,8 +11,8 @@ import pytest
 import scipy.io
 
 from pingrasp.exceptions import PingraspError, SynergyError
-from pingrasp.hand import Hand, HandSpec, SynergyLink, resolve_hand_path
-from pingrasp.synergies import (
+from pingrasp.model.hand import Hand, HandSpec, SynergyLink, resolve_hand_path
+from pingrasp.synergies.basis import (
     ENV_VAR,
     SYNGRASP_JOINTS,
     MappedSynergies,

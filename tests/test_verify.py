@@ -4,9 +4,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pingrasp.hand import Hand
-from pingrasp.objects import Sphere
-from pingrasp.verify import link_distances, verify_grasp
+from pingrasp.analysis.verify import link_distances, verify_grasp
+from pingrasp.model.hand import Hand
+from pingrasp.model.objects import Sphere
 
 
 @pytest.fixture(scope="module")

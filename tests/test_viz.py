@@ -1,4 +1,4 @@
-"""pingrasp.viz: the meshcat scene of solved grasps, exported as one standalone HTML file."""
+"""pingrasp.viz.html: the meshcat scene of solved grasps, exported as one standalone HTML file."""
 
 from __future__ import annotations
 
@@ -9,10 +9,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pingrasp import viz
 from pingrasp.exceptions import HandFileError, PingraspError
-from pingrasp.hand import Hand
+from pingrasp.model.hand import Hand
 from pingrasp.result import GraspResult
+from pingrasp.viz import html as viz
 
 
 @pytest.fixture(scope="module")

@@ -67,11 +67,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import ScenarioError, SynergyError, unknown_names
-from .hand import Hand, HandSpec
-from .objects import OBJECT_TYPES, make_object
-from .synergies import CSV_MEAN_COLUMN, SynergyBasis
-from .verify import link_distances
+from ..analysis.verify import link_distances
+from ..exceptions import ScenarioError, SynergyError, unknown_names
+from ..model.hand import Hand, HandSpec
+from ..model.objects import OBJECT_TYPES, make_object
+from ..synergies.basis import CSV_MEAN_COLUMN, SynergyBasis
+from .provenance import code_digest, file_digest, versions
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -79,7 +80,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 FORMAT = "pingrasp-derived-synergies/1"
-DEFAULT_FAMILY = Path(__file__).resolve().parent / "scenarios" / "derive" / "everyday.toml"
+DEFAULT_FAMILY = Path(__file__).resolve().parents[1] / "scenarios" / "derive" / "everyday.toml"
 RANK_RTOL = 1e-6  # singular values below this fraction of the largest are not components
 FAMILY_KEYS = {"name", "description", "seed", "nodes", "non_penetration", "standoff",
                "lateral", "tilt", "spin", "clearance", "objective"}  # fmt: skip
@@ -183,8 +184,8 @@ class Family:
         for key in PLACEMENT_KEYS:
             if key in head:
                 setattr(fam, key, _placement_value(key, head[key], "[family]"))
-        from .collision import MODES
-        from .objectives import check_objective
+        from ..nlp.collision import MODES
+        from ..nlp.objectives import check_objective
 
         try:
             fam.objective = check_objective(fam.objective)
@@ -455,7 +456,7 @@ class _GraspSolver:
         self._problems: dict = {}
 
     def problem(self, kind: str, contacts: tuple[str, ...]):
-        from .problem import GraspProblem
+        from ..nlp.problem import GraspProblem
 
         key = (kind, contacts)
         if key not in self._problems:
@@ -683,40 +684,6 @@ def derive_synergies(
 # -- files ------------------------------------------------------------------------------------
 
 
-def _digest(path: Path | None) -> str | None:
-    if path is None or not Path(path).is_file():
-        return None
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
-def _versions() -> dict:
-    from . import __version__
-
-    out = {"pingrasp": __version__, "python": ".".join(map(str, sys.version_info[:3]))}
-    for name in ("casadi", "pinocchio", "numpy", "coal"):
-        try:
-            out[name] = getattr(__import__(name), "__version__", "unknown")
-        except ImportError:  # pragma: no cover
-            out[name] = None
-    return out
-
-
-# the modules that decide a derived basis's numbers
-CODE_FILES = ("derive.py", "problem.py", "kinematics.py", "contacts.py", "objectives.py",
-              "objects.py", "collision.py", "hand.py", "synergies.py")  # fmt: skip
-
-
-def code_digest() -> str:
-    """sha256 over the pingrasp modules that decide the numbers (:data:`CODE_FILES`)."""
-    pkg = Path(__file__).resolve().parent
-    h = hashlib.sha256()
-    for name in CODE_FILES:
-        p = pkg / name
-        if p.is_file():
-            h.update(name.encode() + b"\0" + p.read_bytes() + b"\0")
-    return h.hexdigest()
-
-
 def sidecar_path(out: str | Path) -> Path:
     """The provenance file beside a basis file: ``<stem>.json`` (hand.synergies.csv -> .json)."""
     return Path(out).with_suffix(".json")
@@ -742,9 +709,9 @@ def provenance(hand: Hand, basis: SynergyBasis, report: DeriveReport, command: s
         "command": command,
         "hand": hand.name,
         "urdf": hand.urdf_path.name,
-        "urdf_sha256": _digest(hand.urdf_path),
+        "urdf_sha256": file_digest(hand.urdf_path),
         "spec": None if spec is None else Path(spec).name,
-        "spec_sha256": _digest(spec),
+        "spec_sha256": file_digest(spec),
         "family": report.family,
         "family_file": None if not report.extra.get("family_file") else
         Path(report.extra["family_file"]).name,
@@ -754,7 +721,7 @@ def provenance(hand: Hand, basis: SynergyBasis, report: DeriveReport, command: s
         "objective": "j1+j2",
         "model": "full (the spec's coordination at every node)",
         "non_penetration": report.extra.get("non_penetration"),
-        "versions": _versions(),
+        "versions": versions(),
         "code_sha256": code_digest(),
         "joints": basis.joint_names,
         "grasps_planned": len(report.planned),
@@ -788,7 +755,7 @@ def write_basis(
     hand: Hand, basis: SynergyBasis, report: DeriveReport, out: str | Path, command: str
 ) -> tuple[Path, Path]:
     """Write the basis CSV and its provenance sidecar ``<stem>.json``; returns both paths."""
-    from .result import atomic_write_text
+    from ..result import atomic_write_text
 
     out = Path(out)
     if out.suffix.lower() != ".csv":

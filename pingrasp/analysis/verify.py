@@ -17,8 +17,8 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from .hand import Hand
-from .objects import GraspObject
+from ..model.hand import Hand
+from ..model.objects import GraspObject
 
 
 def _request(gjk_tolerance: float = 1e-12, epa_tolerance: float = 1e-8) -> coal.DistanceRequest:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .objects import GraspObject
+from ..model.objects import GraspObject
 
 OBJECTIVES = ("j1", "j1+j2")
 
@@ -38,7 +38,7 @@ def tangential_contact(obj: type[GraspObject], points, normals, P):
 
 
 def check_objective(name: str) -> str:
-    from .exceptions import ScenarioError
+    from ..exceptions import ScenarioError
 
     key = str(name).lower().replace(" ", "")
     if key not in OBJECTIVES:

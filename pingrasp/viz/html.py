@@ -46,8 +46,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import HandFileError, PingraspError
-from .result import GraspResult
+from ..exceptions import HandFileError, PingraspError
+from ..result import GraspResult
 
 # -- colours (RGB in [0, 1]) ---------------------------------------------------------------
 #: Hand geometry whose URDF visual gives no material; the built-in hand's "skin".
@@ -547,7 +547,7 @@ def _as_list(results) -> list[GraspResult]:
 def _hands_for(results: list[GraspResult], hand) -> list:
     if hand is not None:
         return [hand] * len(results)
-    from .hand import Hand
+    from ..model.hand import Hand
 
     cache: dict[str, object] = {}
     out = []
@@ -565,7 +565,7 @@ def _hands_for(results: list[GraspResult], hand) -> list:
 
 
 def _make_object(spec: dict, label: str):
-    from .objects import make_object
+    from ..model.objects import make_object
 
     try:
         return make_object(dict(spec))

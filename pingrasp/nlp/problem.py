@@ -41,14 +41,14 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from ..exceptions import ScenarioError
+from ..model.contacts import facing_angle, surface_bounds, surface_point
+from ..model.hand import Hand
+from ..model.kinematics import SymbolicKinematics
+from ..model.objects import GraspObject
+from ..result import GraspResult
 from .collision import MODES, SeparationConstraints
-from .contacts import facing_angle, surface_bounds, surface_point
-from .exceptions import ScenarioError
-from .hand import Hand
-from .kinematics import SymbolicKinematics
 from .objectives import check_objective, contact_closure, tangential_contact
-from .objects import GraspObject
-from .result import GraspResult
 
 # what "converged" means in the tables and tests (paper Tables 1-2 reach ~1e-12)
 J1_TOL = 1e-12  # m^2

@@ -40,21 +40,21 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .collision import MODES
-from .exceptions import PingraspError, ScenarioError, unknown_names
-from .hand import Hand, resolve_hand_path
-from .objectives import check_objective
-from .objects import GraspObject, make_object, rotation_from_rpy
-from .problem import GraspProblem, ReachBounds, SolverOptions
-from .result import GraspResult
-from .verify import verify_grasp
+from ..analysis.verify import verify_grasp
+from ..exceptions import PingraspError, ScenarioError, unknown_names
+from ..model.hand import Hand, resolve_hand_path
+from ..model.objects import GraspObject, make_object, rotation_from_rpy
+from ..nlp.collision import MODES
+from ..nlp.objectives import check_objective
+from ..nlp.problem import GraspProblem, ReachBounds, SolverOptions
+from ..result import GraspResult
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-BUILTIN_DIR = Path(__file__).resolve().parent / "scenarios"
+BUILTIN_DIR = Path(__file__).resolve().parents[1] / "scenarios"
 SECTIONS = {"scenario", "object", "initial", "bounds", "solver"}
 SCENARIO_KEYS = {"name", "description", "hand", "spec", "contacts", "objective", "model", "n_z",
                  "nodes", "synergy_file", "non_penetration"}  # fmt: skip
@@ -194,7 +194,7 @@ class Scenario:
 
     def load_synergies(self, hand: Hand):
         """The synergy matrix mapped onto the hand, or None for the full model."""
-        from .synergies import load_synergies, map_onto_hand
+        from ..synergies.basis import load_synergies, map_onto_hand
 
         if self.model == "full":
             return None
@@ -249,7 +249,7 @@ class Solver:
     @staticmethod
     def _synergy_source(sc: Scenario, hand: Hand) -> str:
         """The file a synergy scenario will read, resolved now (the environment may change)."""
-        from .synergies import find_synergies
+        from ..synergies.basis import find_synergies
 
         if sc.model == "full":
             return ""

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import (
+from ..exceptions import (
     ContactGeometryError,
     HandFileError,
     JointNotFound,
@@ -32,7 +32,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-BUILTIN_DIR = Path(__file__).resolve().parent / "hands"
+BUILTIN_DIR = Path(__file__).resolve().parents[1] / "hands"
 BUILTIN_HANDS = {"hand": "hand.urdf", "paradigmatic": "paradigmatic.urdf"}
 SURFACE_KINDS = ("cylinder", "capsule", "sphere")
 

@@ -23,7 +23,7 @@ import casadi as ca
 import coal
 import numpy as np
 
-from .exceptions import ScenarioError, unknown_names
+from ..exceptions import ScenarioError, unknown_names
 
 
 def rotation_from_rpy(rpy) -> np.ndarray:

@@ -26,7 +26,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import UnsupportedJointError
+from ..exceptions import UnsupportedJointError
 
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 SUPPORTED = (

@@ -31,8 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .exceptions import (
+from .. import __version__
+from ..exceptions import (
     ContactGeometryError,
     JointNotFound,
     LinkNotFound,
@@ -415,9 +415,9 @@ def _exporters(html: str | None, png: str | None) -> list[tuple[Callable, Path, 
     """The requested exports, resolved before any solve so a missing module fails fast."""
     out = []
     if html:
-        out.append((_exporter("viz", "export_html", "--html"), Path(html), "HTML scene"))
+        out.append((_exporter("viz.html", "export_html", "--html"), Path(html), "HTML scene"))
     if png:
-        out.append((_exporter("figures", "grasp_figure", "--png"), Path(png), "figure"))
+        out.append((_exporter("viz.figures", "grasp_figure", "--png"), Path(png), "figure"))
     return out
 
 
@@ -425,7 +425,7 @@ def _synergy_path(value: str | None) -> Path | None:
     """An explicit --synergy-file, checked now so the error names the option."""
     if value is None:
         return None
-    from .synergies import find_synergies
+    from ..synergies.basis import find_synergies
 
     try:
         return find_synergies(value)
@@ -434,7 +434,7 @@ def _synergy_path(value: str | None) -> Path | None:
 
 
 def _missing_matrix(*hints: str) -> UserError:
-    from .synergies import load_synergies
+    from ..synergies.basis import load_synergies
 
     try:
         load_synergies()
@@ -445,7 +445,7 @@ def _missing_matrix(*hints: str) -> UserError:
 
 def _load_result(path: str):
     """GraspResult.load, with anything else wrong with the files as a user error."""
-    from .result import GraspResult
+    from ..result import GraspResult
 
     try:
         return GraspResult.load(path)
@@ -506,14 +506,14 @@ def format_summary(result, title: str | None = None) -> str:
 
 def _scenario_hand(sc):
     """What names the scenario's hand for the default-basis lookup: its spec, else the hand."""
-    from .hand import HandSpec
+    from ..model.hand import HandSpec
 
     return HandSpec.load(sc.spec) if sc.spec else sc.hand
 
 
 def cmd_solve(args) -> int:
-    from .scenario import Scenario, Solver
-    from .synergies import find_synergies
+    from ..study.scenario import Scenario, Solver
+    from ..synergies.basis import find_synergies
 
     exports = _exporters(args.html, args.png)
     sc = Scenario.load(args.scenario)
@@ -565,8 +565,8 @@ def cmd_solve(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .scenario import Scenario, resolve_scenario_path
-    from .synergies import find_synergies
+    from ..study.scenario import Scenario, resolve_scenario_path
+    from ..synergies.basis import find_synergies
 
     scenarios = []
     for g in args.grasps:
@@ -602,7 +602,7 @@ def cmd_sweep(args) -> int:
                 "some grasps name a synergy file and others rely on their hand's default "
                 "basis: give --synergy-file"
             )
-    mod = _module("sweep", "pingrasp sweep")
+    mod = _module("study.sweep", "pingrasp sweep")
     out = Path(args.out)
     t0 = time.perf_counter()
     rows = mod.run_sweep(
@@ -650,8 +650,8 @@ def _derive_command(args, seed: int) -> str:
 
 
 def cmd_synergies_derive(args) -> int:
-    from .derive import Family, derive_synergies, write_basis
-    from .hand import Hand
+    from ..model.hand import Hand
+    from ..study.derive import Family, derive_synergies, write_basis
 
     if Path(args.out).suffix.lower() != ".csv":
         raise UserError(f"--out {args.out}: a derived basis is written as a .csv file")
@@ -722,7 +722,7 @@ def cmd_show(args) -> int:
 
 
 def cmd_analyse(args) -> int:
-    from .sweep import analyse_result
+    from ..study.sweep import analyse_result
 
     result = _load_result(args.result)
     if result.contact_points is None or result.contact_normals is None:
@@ -765,7 +765,7 @@ def object_normals(obj, points: np.ndarray) -> np.ndarray:
 
     See :func:`pingrasp.sweep.object_normals` (the one implementation).
     """
-    from .sweep import object_normals as normals
+    from ..study.sweep import object_normals as normals
 
     return normals(obj, points)
 
@@ -775,8 +775,8 @@ def object_normals(obj, points: np.ndarray) -> np.ndarray:
 
 def _hand_sources(arg: str, spec_arg: str | None):
     """(urdf path, HandSpec) as Hand() would find them, so check-hand can repair the spec."""
-    from .exceptions import HandFileError, SpecError
-    from .hand import HandSpec, resolve_hand_path
+    from ..exceptions import HandFileError, SpecError
+    from ..model.hand import HandSpec, resolve_hand_path
 
     path = resolve_hand_path(arg)
     if path.suffix == ".toml":
@@ -819,7 +819,7 @@ def _drop_joint(spec, name: str) -> list[str]:
 def _load_hand_checked(arg: str, spec_arg: str | None):
     """Load a hand; spec entries naming missing links/joints or geometry-less contact links
     are taken out (and reported as problems) so the rest can still be checked."""
-    from .hand import Hand
+    from ..model.hand import Hand
 
     urdf, spec = _hand_sources(arg, spec_arg)
     problems: list[str] = []
@@ -877,7 +877,7 @@ def _rad(x: float) -> str:
 
 
 def cmd_check_hand(args) -> int:
-    from .synergies import (
+    from ..synergies.basis import (
         default_synergy_path,
         find_synergies,
         is_hand_basis,
@@ -983,7 +983,7 @@ def cmd_check_hand(args) -> int:
 
 
 def _print_mapping(hand, mapped, problems: list[str]) -> None:
-    from .synergies import is_hand_basis
+    from ..synergies.basis import is_hand_basis
 
     spec, lower, upper = hand.spec, hand.lower, hand.upper
     own = mapped.basis is not None and is_hand_basis(mapped.basis, hand)

@@ -77,13 +77,11 @@ distances [m].
 
 from __future__ import annotations
 
-import datetime as _dt
 import hashlib
 import json
 import math
 import multiprocessing as mp
 import os
-import platform
 import sys
 import time
 import traceback
@@ -94,9 +92,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .exceptions import SynergyError
-from .problem import J1_TOL, J2_TOL
-from .result import atomic_write_text
+from ..exceptions import SynergyError
+from ..nlp.problem import J1_TOL, J2_TOL
+from ..result import atomic_write_text
+from .provenance import code_digest, cpu_model, file_digest, now, versions
 from .scenario import Scenario, Solver
 
 ROW_FORMAT = "pingrasp-sweep-row/2"  # /2: rows carry the grasp analysis
@@ -221,8 +220,8 @@ def analyse_result(
     ``linf_skipped`` (why not, or None).  Raises ValueError when the result holds no
     contacts or on invalid settings.
     """
-    from .objects import make_object
-    from .quality import MAX_MINKOWSKI_POINTS, analyse_grasp
+    from ..analysis.quality import MAX_MINKOWSKI_POINTS, analyse_grasp
+    from ..model.objects import make_object
 
     if normals not in ("finger", "object"):
         raise ValueError(f"normals must be 'finger' or 'object', got {normals!r}")
@@ -292,32 +291,26 @@ def row_stem(grasp: str, model: str, n_z: int | None, objective: str) -> str:
     return f"{grasp}__{model}__nz{nz}__{objective}"
 
 
-def _file_digest(path: Path | None) -> str | None:
-    if path is None or not Path(path).is_file():
-        return None
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
 def _synergy_path(sc: Scenario) -> Path | None:
-    from .synergies import find_synergies
+    from ..synergies.basis import find_synergies
 
     return find_synergies(None, sc.synergy_file)
 
 
 def scenario_settings(sc: Scenario) -> dict:
     """Everything that decides a row's result, as JSON data (what the row's hash covers)."""
-    from .hand import resolve_hand_path
+    from ..model.hand import resolve_hand_path
 
     hand_path = resolve_hand_path(sc.hand)
     hand_files = {}
     for p in sorted({hand_path, hand_path.with_suffix(".urdf"), hand_path.with_suffix(".toml")}):
-        digest = _file_digest(p)
+        digest = file_digest(p)
         if digest:
             hand_files[p.name] = digest
     settings = {
         "scenario": sc.to_dict(),
         "spec": None if sc.spec is None else Path(sc.spec).name,
-        "spec_sha256": _file_digest(Path(sc.spec)) if sc.spec else None,
+        "spec_sha256": file_digest(Path(sc.spec)) if sc.spec else None,
         "hand_files_sha256": hand_files,
         "bounds": asdict(sc.bounds),
         "solver": sc.solver.ipopt(),
@@ -330,7 +323,7 @@ def scenario_settings(sc: Scenario) -> dict:
     if sc.model == "synergy":
         path = _synergy_path(sc)
         settings["synergy_file"] = None if path is None else str(path)
-        settings["synergy_sha256"] = _file_digest(path)
+        settings["synergy_sha256"] = file_digest(path)
     return settings
 
 
@@ -351,22 +344,6 @@ def _other_fields(sc: Scenario) -> dict:
         v = getattr(sc, f.name)
         out[f.name] = _clean(asdict(v) if is_dataclass(v) else v)
     return out
-
-
-def code_digest() -> str:
-    """sha256 over pingrasp's own source files (not this module): which code made a row.
-
-    Stored in every row but not part of the resume hash: rows made by other code are
-    counted in summary.json (``rows_from_other_code``); ``force=True`` re-solves them.
-    """
-    pkg = Path(__file__).resolve().parent
-    h = hashlib.sha256()
-    files = sorted(pkg.glob("*.py")) + sorted((pkg / "hands").glob("*"))
-    for p in files:
-        if p.name == Path(__file__).name or not p.is_file():
-            continue
-        h.update(p.relative_to(pkg).as_posix().encode() + b"\0" + p.read_bytes() + b"\0")
-    return h.hexdigest()
 
 
 def settings_hash(settings: dict) -> str:
@@ -416,33 +393,6 @@ def read_row(path: Path) -> dict | None:
     return data if isinstance(data, dict) and data.get("format") == ROW_FORMAT else None
 
 
-def versions() -> dict:
-    """Versions of pingrasp and of the libraries that decide the numbers."""
-    out = {"python": platform.python_version()}
-    for name, mod in (("pingrasp", "pingrasp"), ("casadi", "casadi"), ("pinocchio", "pinocchio"),
-                      ("coal", "coal"), ("numpy", "numpy")):  # fmt: skip
-        try:
-            out[name] = getattr(__import__(mod), "__version__", "unknown")
-        except ImportError:  # pragma: no cover
-            out[name] = None
-    return out
-
-
-def cpu_model() -> str:
-    """The machine's CPU as /proc/cpuinfo names it (else platform's answer)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.split(":")[0].strip() in ("model name", "Hardware", "cpu model"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine() or "unknown"
-
-
-def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).astimezone().isoformat(timespec="seconds")
-
-
 def _base_row(task: dict) -> dict:
     return {
         "format": ROW_FORMAT,
@@ -478,7 +428,7 @@ def failed_row(task: dict, error: str, tb: str | None = None) -> dict:
         **{f: None for f in QUALITY_FIELDS},
         verification={},
         versions=versions(),
-        finished=_now(),
+        finished=now(),
         pid=os.getpid(),
     )
     return row
@@ -502,7 +452,7 @@ def _solve_task(task: dict, solver: Solver) -> dict:
             stages=result.info.get("stages", []),
             verification=result.verification,
             versions=versions(),
-            finished=_now(),
+            finished=now(),
             pid=os.getpid(),
         )
         if task["save_results"]:
@@ -637,7 +587,7 @@ def run_sweep(
                 else base.replace(objective=obj, n_z=k)
             )
             if sc.model == "synergy" and _synergy_path(sc) is None:
-                from .synergies import MISSING_MATRIX_HELP
+                from ..synergies.basis import MISSING_MATRIX_HELP
 
                 raise SynergyError(MISSING_MATRIX_HELP.rstrip())
             settings = scenario_settings(sc)
@@ -968,7 +918,7 @@ def sweep_summary(rows: list[dict], meta: dict | None = None) -> dict:
         "versions": versions(),
         "cpu": cpu_model(),
         "cpu_count": os.cpu_count(),
-        "date": _now(),
+        "date": now(),
         **(meta or {}),
     })  # fmt: skip
 

@@ -51,10 +51,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .exceptions import SynergyError, listing
+from ..exceptions import SynergyError, listing
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .hand import Hand, HandSpec
+    from ..model.hand import Hand, HandSpec
 
 ENV_VAR = "PINGRASP_SYNERGIES"
 
@@ -540,7 +540,7 @@ def hand_spec_of(hand: Hand | HandSpec | str | Path | None) -> HandSpec | None:
     A URDF path finds its spec beside it (``<stem>.toml``), as :class:`Hand` does;
     None when there is none.
     """
-    from .hand import Hand, HandSpec, resolve_hand_path
+    from ..model.hand import Hand, HandSpec, resolve_hand_path
 
     if hand is None:
         return None

@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import PingraspError
-from .result import GraspResult
-from .viz import CONTACT_COLOR, HAND_COLOR, OBJECT_COLOR, _as_list, _hands_for, _make_object
+from ..exceptions import PingraspError
+from ..result import GraspResult
+from .html import CONTACT_COLOR, HAND_COLOR, OBJECT_COLOR, _as_list, _hands_for, _make_object
 
 #: Default viewpoints: (name, elevation [deg], azimuth [deg]).
 DEFAULT_VIEWS = (("front", -15.0, 60.0), ("side", 10.0, -20.0))

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import yourdfpy
 
-from .exceptions import HandFileError, UnsupportedJointError
+from ..exceptions import HandFileError, UnsupportedJointError
 
 #: URDF joint types the director model expresses (``floating`` and ``planar`` are not).
 SUPPORTED = ("revolute", "continuous", "prismatic", "fixed")

@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .hand import Hand
+from ..model.hand import Hand
 
 log = logging.getLogger(__name__)
 MODES = ("off", "final", "all")
