@@ -192,6 +192,25 @@ class Scenario:
     def load_hand(self) -> Hand:
         return Hand(resolve_hand_path(self.hand), self.spec)
 
+    def hand_source(self):
+        """What names the scenario's hand for its default basis: its spec, else the hand."""
+        from ..model.hand import HandSpec
+
+        return HandSpec.load(self.spec) if self.spec else self.hand
+
+    def synergy_source(self) -> Path | None:
+        """The synergy file this scenario reads: its ``synergy_file``, else $PINGRASP_SYNERGIES,
+        else its hand's default basis; None for the full model or when there is none.
+
+        The one resolution every entry point uses (:func:`solve`, the sweep, derive, the
+        command line): :func:`pingrasp.synergies.basis.find_synergies` with the hand.
+        """
+        from ..synergies.basis import find_synergies
+
+        if self.model == "full":
+            return None
+        return find_synergies(None, self.synergy_file, hand=self.hand_source())
+
     def load_synergies(self, hand: Hand):
         """The synergy matrix mapped onto the hand, or None for the full model."""
         from ..synergies.basis import load_synergies, map_onto_hand

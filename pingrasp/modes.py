@@ -1,0 +1,141 @@
+"""The choices a grasp is solved with, as typed values, and the checks of the counts.
+
+Each mode is a string enumeration: a member equals its value (``Objective.J1 ==
+"j1"``), prints as it (``f"{Objective.J1}"`` is ``j1``) and is written to JSON as
+it, so files and tables read the same as with plain strings.  ``parse`` is the one
+check of a value given by a user (a scenario file, an argument, a command-line
+option): it returns the member or raises :class:`~pingrasp.exceptions.ScenarioError`
+naming the setting, the value and the choices.
+"""
+
+from __future__ import annotations
+
+import enum
+
+import numpy as np
+
+from .exceptions import ScenarioError
+
+
+class Choice(str, enum.Enum):
+    """A string enumeration whose members print, format and compare as their values."""
+
+    def __str__(self) -> str:
+        return self.value
+
+    def __format__(self, spec: str) -> str:
+        return format(self.value, spec)
+
+    @classmethod
+    def values(cls) -> list[str]:
+        return [m.value for m in cls]
+
+    @classmethod
+    def parse(cls, value, name: str | None = None):
+        """The member for ``value`` (a member or its value); ScenarioError otherwise."""
+        if isinstance(value, cls):
+            return value
+        key = cls._normalise(value)
+        for m in cls:
+            if m.value == key:
+                return m
+        raise ScenarioError(cls._error(name or cls._setting, value))
+
+    @classmethod
+    def _normalise(cls, value) -> str:
+        return str(value)
+
+    @classmethod
+    def _error(cls, name: str, value) -> str:
+        return f"{name} must be one of {cls.values()}, got {value!r}"
+
+
+class Objective(Choice):
+    """What the solve minimises: J1 (contact closure, paper Eq. (4)) or J1 + J2 (Eq. (5))."""
+
+    J1 = "j1"
+    J1_J2 = "j1+j2"
+
+    @classmethod
+    def _normalise(cls, value) -> str:
+        return str(value).lower().replace(" ", "")
+
+    @property
+    def uses_j2(self) -> bool:
+        return self is Objective.J1_J2
+
+
+Objective._setting = "objective"
+
+
+class HandModel(Choice):
+    """The joint increments: synergy amplitudes u = S z (paper Eqs. (2)-(3)), or every joint."""
+
+    SYNERGY = "synergy"
+    FULL = "full"
+
+    @classmethod
+    def _error(cls, name: str, value) -> str:
+        return f"{name} must be 'synergy' or 'full', got {value!r}"
+
+
+HandModel._setting = "model"
+
+
+class Planes(Choice):
+    """The nodes whose separating planes keep the hand out of the object.
+
+    ``OFF``: none (the paper's problem); ``FINAL``: the final node (the grasp);
+    ``ALL``: every node of the reach.  Ordered: a problem built with planes at
+    some nodes can solve every mode up to it.
+    """
+
+    OFF = "off"
+    FINAL = "final"
+    ALL = "all"
+
+    @property
+    def rank(self) -> int:
+        return list(Planes).index(self)
+
+    def covers(self, other: Planes) -> bool:
+        """Whether planes built for ``self`` serve a solve in mode ``other``."""
+        return Planes.parse(other).rank <= self.rank
+
+    def nodes(self, n_nodes: int) -> range:
+        """The nodes (1 ... N) that carry planes in this mode."""
+        first = {Planes.OFF: n_nodes + 1, Planes.FINAL: n_nodes, Planes.ALL: 1}[self]
+        return range(first, n_nodes + 1)
+
+
+Planes._setting = "non_penetration"
+
+
+class Posture(Choice):
+    """The fingers' start: the synergy mean posture (rest without synergies), or rest."""
+
+    MEAN = "mean"
+    REST = "rest"
+
+    @classmethod
+    def _error(cls, name: str, value) -> str:
+        return f"{name} must be 'mean' or 'rest', got {value!r}"
+
+
+Posture._setting = "[initial] posture"
+
+
+def whole_number(value, name: str, least: int = 1, most: int | None = None) -> int:
+    """``value`` as an int in least ... most; ScenarioError naming ``name`` otherwise.
+
+    Booleans and floats are refused (``nodes = 10.0`` or ``true`` is a typo, not 10 or 1).
+    """
+    ok = not isinstance(value, bool) and isinstance(value, (int, np.integer))
+    if ok and value >= least and (most is None or value <= most):
+        return int(value)
+    if most is None:
+        raise ScenarioError(f"{name} must be a whole number >= {least}, got {value!r}")
+    raise ScenarioError(f"{name} must be a whole number in {least} ... {most}, got {value!r}")
+
+
+__all__ = ["Choice", "HandModel", "Objective", "Planes", "Posture", "whole_number"]
