@@ -30,7 +30,8 @@ import pinocchio as pin
 from scipy.optimize import minimize
 
 from pingrasp.model.objects import Sphere
-from pingrasp.nlp.problem import CORE_FRACTION, GraspProblem
+from pingrasp.nlp.blocks.region import CORE_FRACTION
+from pingrasp.nlp.problem import GraspProblem
 
 
 def surface_point(surface, xi) -> tuple[np.ndarray, np.ndarray]:

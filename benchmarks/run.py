@@ -283,11 +283,11 @@ class Bench:
     def solve_once(self, prob: GraspProblem, sc):
         obj = sc.make_object()
         q0 = sc.initial_configuration(prob.hand, prob.synergies)
-        r, _, cpu = timed(
-            prob.solve, obj, q0, n_z=sc.n_z, objective=sc.objective,
+        sol, _, cpu = timed(
+            prob.solution, obj, q0, n_z=sc.n_z, objective=sc.objective,
             non_penetration=sc.non_penetration,
         )  # fmt: skip
-        return r, cpu, merged_stats(prob.solve_stats)
+        return sol.result, cpu, merged_stats(list(sol.stats))
 
     def solves(self, prob: GraspProblem, sc, k: int | None = None) -> Solves:
         """k solves (cfg.repeats), and more until cfg.solve_seconds of solving (MAX_SOLVES).

@@ -11,7 +11,7 @@ import pytest
 
 from pingrasp.model.hand import Hand
 from pingrasp.model.objects import Box, Capsule, Cylinder, Sphere, rotation_from_rpy
-from pingrasp.nlp.collision import PENETRATION_TOLERANCE, SeparationConstraints, hand_primitives
+from pingrasp.nlp.blocks.planes import PENETRATION_TOLERANCE, SeparationConstraints, hand_primitives
 from pingrasp.study.scenario import Scenario
 
 RNG = np.random.default_rng(11)

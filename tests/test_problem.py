@@ -10,9 +10,13 @@ import pytest
 
 from pingrasp.exceptions import ScenarioError
 from pingrasp.model.objects import Cylinder, Sphere
-from pingrasp.nlp.problem import J1_TOL, J2_TOL, GraspProblem
+from pingrasp.nlp import start
+from pingrasp.nlp.problem import GraspProblem
 from pingrasp.study.scenario import Scenario
 
+# the acceptance criteria of the reproduction, stated here (not read from the code under test)
+J1_TOL = 1e-12  # m^2
+J2_TOL = 1e-10
 GRASPS = ["tripod", "prismatic"]
 SUBSET = [(nz, "j1") for nz in (15, 5, 1)] + [(nz, "j1+j2") for nz in (15, 5)]
 
@@ -134,58 +138,97 @@ def test_bad_input_is_a_clear_error(solver, with_santello):
         prob.solve(Sphere(), out)
 
 
-def test_the_spread_1_node_grasp_is_a_feasible_grasp_of_the_N_node_problem(solver, with_santello):
-    """The start of an N-node solve (problem._lift) solves the N-node problem already."""
+def _functions(prob):
+    """f and g of the NLP as numeric functions of (x, p), from its public symbolic form."""
     import casadi as ca
 
+    nlp = prob.symbolic
+    return (ca.Function("f", [nlp["x"], nlp["p"]], [nlp["f"]]),
+            ca.Function("g", [nlp["x"], nlp["p"]], [nlp["g"]]))  # fmt: skip
+
+
+def test_the_spread_1_node_grasp_is_a_feasible_grasp_of_the_N_node_problem(solver, with_santello):
+    """The start of an N-node solve (start.lift) solves the N-node problem already."""
     sc = Scenario.load("tripod").replace(n_z=5, objective="j1+j2")
     prob = solver.problem(sc)
     obj, q0 = sc.make_object(), sc.initial_configuration(prob.hand, prob.synergies)
-    coarse = prob._coarse.solve(obj, q0, n_z=5, objective="j1+j2")
+    coarse = prob.coarse.solve(obj, q0, n_z=5, objective="j1+j2")
     assert coarse.converged and coarse.nodes == 1
-    x0 = prob._lift(coarse, obj, q0)
+    x0 = start.lift(prob, coarse, obj, q0)
     p = prob.parameters(obj, q0, "j1+j2")
-    g = np.array(ca.Function("g", [prob._nlp["x"], prob._nlp["p"]], [prob._nlp["g"]])(x0, p))
-    lbx, ubx, lbg, ubg = prob._bounds_for(5, "j1+j2", "off", x0)
-    assert np.all(x0 >= lbx - 1e-12) and np.all(x0 <= ubx + 1e-12)
-    assert np.all(g.ravel() >= lbg - 1e-12) and np.all(g.ravel() <= ubg + 1e-12)
-    J1, J2, points, _ = prob._evaluate(x0, p)
-    assert float(J1) == pytest.approx(coarse.J1, abs=1e-15)
-    assert float(J2) == pytest.approx(coarse.J2, abs=1e-12)
-    np.testing.assert_allclose(np.array(points).T, coarse.contact_points, atol=1e-12)
+    g = np.array(_functions(prob)[1](x0, p))
+    b = prob.solve_bounds(prob.selection(5, "j1+j2", "off"), x0)
+    assert np.all(x0 >= b.lbx - 1e-12) and np.all(x0 <= b.ubx + 1e-12)
+    assert np.all(g.ravel() >= b.lbg - 1e-12) and np.all(g.ravel() <= b.ubg + 1e-12)
+    ev = prob.evaluate(x0, p)
+    assert ev["J1"] == pytest.approx(coarse.J1, abs=1e-15)
+    assert ev["J2"] == pytest.approx(coarse.J2, abs=1e-12)
+    np.testing.assert_allclose(ev["points"], coarse.contact_points, atol=1e-12)
 
 
 def _kkt_residual(prob, x, p, lam_g, lam_x, n_z):
     """Largest |gradient of the Lagrangian| over the unknowns a solve leaves free."""
     import casadi as ca
 
-    nlp = prob._nlp
+    nlp = prob.symbolic
     lam = ca.SX.sym("lam", nlp["g"].numel())
     grad = ca.Function(
         "grad", [nlp["x"], nlp["p"], lam], [ca.gradient(nlp["f"] + ca.dot(lam, nlp["g"]), nlp["x"])]
     )
-    lbx, ubx, _, _ = prob._bounds_for(n_z, "j1+j2", "off", x)
-    return float(np.abs(np.array(grad(x, p, lam_g)).ravel() + lam_x)[ubx > lbx].max())
+    b = prob.solve_bounds(prob.selection(n_z, "j1+j2", "off"), x)
+    return float(np.abs(np.array(grad(x, p, lam_g)).ravel() + lam_x)[b.ubx > b.lbx].max())
 
 
 @pytest.mark.parametrize("n_z", [5, None])
 def test_the_spread_multipliers_make_the_spread_grasp_a_KKT_point(solver, with_santello, n_z):
-    """_lift_multipliers: at the spread start the KKT residual is the 1-node solve's."""
+    """start.lift_multipliers: at the spread start the KKT residual is the 1-node solve's."""
     sc = Scenario.load("tripod").replace(objective="j1+j2", nodes=6)
     sc = sc.replace(model="full") if n_z is None else sc.replace(n_z=n_z)
     prob, obj = solver.problem(sc), sc.make_object()
     q0 = sc.initial_configuration(prob.hand, prob.synergies)
-    coarse = prob._coarse.solve(obj, q0, n_z=n_z, objective="j1+j2")
-    x0 = prob._lift(coarse, obj, q0)
-    lam_g, lam_x = prob._lift_multipliers(coarse, q0, x0)
+    coarse = prob.coarse.solution(obj, q0, n_z=n_z, objective="j1+j2")
+    x0 = start.lift(prob, coarse.result, obj, q0)
+    lam_g, lam_x = start.lift_multipliers(prob, coarse, x0)
     p = prob.parameters(obj, q0, "j1+j2")
     residual = _kkt_residual(prob, x0, p, lam_g, lam_x, n_z)
     without = _kkt_residual(prob, x0, p, 0 * lam_g, 0 * lam_x, n_z)
     assert residual <= 1e-10 and residual < without  # 1e-10: IPOPT's tol
-    c = prob._coarse
-    lg1, lx1 = (np.array(m).ravel() for m in c._multipliers)
-    one_node = _kkt_residual(c, coarse.x, c.parameters(obj, q0, "j1+j2"), lg1, lx1, n_z)
+    c = prob.coarse
+    p1 = c.parameters(obj, q0, "j1+j2")
+    one_node = _kkt_residual(c, coarse.result.x, p1, coarse.lam_g, coarse.lam_x, n_z)
     assert residual == pytest.approx(one_node, rel=1e-3, abs=1e-13)
+
+
+def test_a_solve_leaves_the_built_problem_as_it_was(solver, with_santello):
+    """The per-solve data (multipliers, IPOPT statistics) come with the solution."""
+    sc = Scenario.load("tripod").replace(n_z=5, nodes=4)
+    prob = solver.problem(sc)
+    obj, q0 = sc.make_object(), sc.initial_configuration(prob.hand, prob.synergies)
+    before = dict(vars(prob))
+    a = prob.solution(obj, q0)
+    b = prob.solution(obj, q0)
+    assert vars(prob).keys() == before.keys()
+    assert all(vars(prob)[k] is v for k, v in before.items())
+    assert len(a.stats) == 2 and a.lam_g.shape == (prob.n_constraints,)
+    np.testing.assert_array_equal(a.result.x, b.result.x)
+    np.testing.assert_array_equal(a.lam_g, b.lam_g)
+
+
+def test_one_built_problem_solves_from_two_threads_as_in_sequence(solver, with_santello):
+    from concurrent.futures import ThreadPoolExecutor
+
+    sc = Scenario.load("tripod").replace(n_z=5, nodes=4)
+    prob = solver.problem(sc)
+    q0 = sc.initial_configuration(prob.hand, prob.synergies)
+    objects = [Sphere(position=[0.004 * k, -0.002 * k, 0.0], radius=0.03 - 0.001 * k)
+               for k in range(4)]  # fmt: skip
+    sequence = [prob.solve(o, q0) for o in objects]
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        parallel = list(pool.map(lambda o: prob.solve(o, q0), objects * 2))
+    for k, r in enumerate(parallel):
+        s = sequence[k % len(objects)]
+        assert r.converged and r.iterations == s.iterations
+        np.testing.assert_array_equal(r.x, s.x)
 
 
 def test_coarse_and_cold_starts_both_grasp_and_say_which_they_were(solver, with_santello):
@@ -201,9 +244,10 @@ def test_coarse_and_cold_starts_both_grasp_and_say_which_they_were(solver, with_
     # the N-node stage starts at a KKT point (the 1-node grasp and its multipliers, spread)
     assert r.iterations == r.info["stages"][0]["iterations"]
     assert rc.info["start"] == "cold" and rc.info["stages"] == []
-    assert solver.problem(cold)._coarse is None
+    assert solver.problem(cold).coarse is None
     prob = solver.problem(sc)
-    assert len(prob.solve_stats) == 2  # one IPOPT run per stage
+    q0 = sc.initial_configuration(prob.hand, prob.synergies)
+    assert len(prob.solution(sc.make_object(), q0).stats) == 2  # one IPOPT run per stage
     q0 = sc.initial_configuration(prob.hand, prob.synergies)
     with pytest.raises(ScenarioError, match="x0 must have"):
         prob.solve(sc.make_object(), q0, np.zeros(3))
@@ -253,17 +297,16 @@ def test_the_nlp_objective_measures_J1_in_units_of_the_closure_length(solver):
     """f = J1 / l^2 + J2 under J1 + J2 and f = J1 under J1 alone; results keep J1 in m^2."""
     import dataclasses
 
-    import casadi as ca
-
     sc = Scenario.load("tripod").replace(model="full", nodes=1)
     prob = solver.problem(sc)
     obj, q0 = sc.make_object(), sc.initial_configuration(prob.hand, None)
     x0 = prob.initial_guess(obj, q0)
-    f = ca.Function("f", [prob._nlp["x"], prob._nlp["p"]], [prob._nlp["f"]])
+    f = _functions(prob)[0]
     ell = prob.options.closure_length
     for objective in ("j1", "j1+j2"):
         p = prob.parameters(obj, q0, objective)
-        J1, J2 = (float(v) for v in prob._evaluate(x0, p)[:2])
+        ev = prob.evaluate(x0, p)
+        J1, J2 = ev["J1"], ev["J2"]
         assert J1 > 1e-4 and J2 > 0.1  # the cold start is far from a grasp
         expected = J1 if objective == "j1" else J1 / ell**2 + J2
         assert float(f(x0, p)) == pytest.approx(expected, rel=1e-12)

@@ -1,0 +1,1 @@
+"""The grasp NLP: named blocks (:mod:`.blocks`), their layout, the problem, its start, options."""

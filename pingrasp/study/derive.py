@@ -184,16 +184,15 @@ class Family:
         for key in PLACEMENT_KEYS:
             if key in head:
                 setattr(fam, key, _placement_value(key, head[key], "[family]"))
-        from ..nlp.collision import MODES
-        from ..nlp.objectives import check_objective
+        from ..modes import Objective, Planes
 
         try:
-            fam.objective = check_objective(fam.objective)
+            fam.objective = Objective.parse(fam.objective).value
         except ScenarioError as exc:
             raise FamilyError(f"[family] objective: {exc}") from None
-        if fam.non_penetration not in MODES:
+        if fam.non_penetration not in Planes.values():
             raise FamilyError(
-                f"[family] non_penetration must be one of {list(MODES)}, "
+                f"[family] non_penetration must be one of {Planes.values()}, "
                 f"got {fam.non_penetration!r}"
             )
         return fam

@@ -44,8 +44,7 @@ from ..analysis.verify import verify_grasp
 from ..exceptions import PingraspError, ScenarioError, unknown_names
 from ..model.hand import Hand, resolve_hand_path
 from ..model.objects import GraspObject, make_object, rotation_from_rpy
-from ..nlp.collision import MODES
-from ..nlp.objectives import check_objective
+from ..modes import Objective, Planes
 from ..nlp.problem import GraspProblem, ReachBounds, SolverOptions
 from ..result import GraspResult
 
@@ -162,7 +161,7 @@ class Scenario:
         return new
 
     def validate(self) -> None:
-        self.objective = check_objective(self.objective)
+        self.objective = Objective.parse(self.objective).value
         if self.model not in ("synergy", "full"):
             raise ScenarioError(f"model must be 'synergy' or 'full', got {self.model!r}")
         if self.model == "full":
@@ -173,9 +172,9 @@ class Scenario:
             raise ScenarioError(f"nodes must be a whole number >= 1, got {self.nodes!r}")
         if self.nodes < 1:
             raise ScenarioError(f"nodes must be >= 1, got {self.nodes}")
-        if self.non_penetration not in MODES:
+        if self.non_penetration not in Planes.values():
             raise ScenarioError(
-                f"non_penetration must be one of {list(MODES)}, got {self.non_penetration!r}"
+                f"non_penetration must be one of {Planes.values()}, got {self.non_penetration!r}"
             )
         if self.posture not in ("mean", "rest"):
             raise ScenarioError(f"[initial] posture must be 'mean' or 'rest', got {self.posture!r}")

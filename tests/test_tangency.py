@@ -1,23 +1,15 @@
-"""J1 (Eq. 4) and J2 (Eq. 5) on hand-made configurations with known values."""
+"""J2, paper Eq. (5) (pingrasp.nlp.blocks.tangency), on hand-made contacts with known values."""
 
 import casadi as ca
 import numpy as np
 import pytest
 
-from pingrasp.exceptions import ScenarioError
 from pingrasp.model.objects import Cylinder, Sphere, rotation_from_rpy
-from pingrasp.nlp.objectives import check_objective, contact_closure, tangential_contact
+from pingrasp.nlp.blocks.tangency import tangential_contact
 
 
 def _dm(v):
     return ca.DM(np.asarray(v, float))
-
-
-def test_j1_is_the_sum_of_squared_gaps():
-    s = Sphere(radius=0.03)
-    pts = [_dm([0.04, 0, 0]), _dm([0, -0.025, 0]), _dm([0, 0, 0.03])]
-    J1 = float(contact_closure(Sphere, pts, _dm(s.params())))
-    assert J1 == pytest.approx(0.01**2 + 0.005**2, rel=1e-14)
 
 
 def test_j2_is_zero_for_normals_pointing_at_the_centre_and_two_when_away():
@@ -43,13 +35,3 @@ def test_j2_of_a_cylinder_uses_the_direction_from_its_axis():
     assert float(tangential_contact(Cylinder, [x], [_dm([0, 0, -1])], P)) == pytest.approx(
         0, abs=1e-15
     )
-
-
-@pytest.mark.parametrize("name", ["j1", "J1", "j1+j2", "J1 + J2"])
-def test_objective_names(name):
-    assert check_objective(name) in ("j1", "j1+j2")
-
-
-def test_unknown_objective_is_an_error():
-    with pytest.raises(ScenarioError, match="objective must be one of"):
-        check_objective("j3")

@@ -1,4 +1,4 @@
-"""Non-interpenetration of the hand and the object as smooth NLP constraints.
+"""Non-interpenetration of the hand and the object as smooth NLP constraints (two blocks).
 
 Two convex sets are disjoint (or touch) iff a plane separates them.  For every
 collision shape L of the hand (phalanges, palm) the NLP carries a unit normal
@@ -16,22 +16,28 @@ are smooth and have exact derivatives (no distance function with its kinks):
   corners;
 * the object side: :meth:`pingrasp.objects.GraspObject.lower_support`.
 
-Units: metres.  The independent check is coal's (see :mod:`pingrasp.verify`).
+The blocks: :class:`SeparatingPlanes` (a plane [n; b] per shape at the nodes
+the problem is built for, switched off at a solve by fixing its unknowns and
+relaxing its rows) and :class:`TangentPlanes` (at the final node, the plane tangent
+to each contact digit at its contact point, which needs no unknowns).
+
+Units: metres.  The independent check is coal's (see :mod:`pingrasp.analysis.verify`).
 """
 
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from ..model.hand import Hand
+from ...model.hand import Hand
+from ...modes import Objective, Planes
+from .base import Block, Bounds, Construction, Selection
 
 log = logging.getLogger(__name__)
-MODES = ("off", "final", "all")
 
 
 @dataclass(frozen=True)
@@ -115,29 +121,23 @@ class SeparationConstraints:
     def n_variables(self) -> int:
         return 4 * len(self.primitives)
 
-    def build(self, oMi: list, P_obj, add, skip=()) -> list[tuple[HandPrimitive, ca.SX, list[int]]]:
-        """Planes of one node for placements ``oMi``.
+    def plane(self, prim: HandPrimitive, oMi: list, P_obj) -> tuple[ca.SX, list[tuple]]:
+        """The plane of one shape at joint placements ``oMi``: its unknowns [n; b] and rows.
 
-        ``add(expr, lower, upper)`` appends constraint rows and returns their
-        indices; shapes named in ``skip`` get no plane.  Returns, per shape, the
-        new variables [n; b] and the rows they enter, so a solve can switch a
-        plane off (rows relaxed, variables fixed).
+        Rows, as (expression, lower, upper): n^T n = 1; every support point of the
+        shape behind the plane (n^T x + r - b <= tolerance / 2); the object in front
+        of it (min_{y in O} n^T y - b >= -tolerance / 2).
         """
-        out = []
         half = self.tolerance / 2
-        for prim in self.primitives:
-            if prim.name in skip:
-                continue
-            v = ca.SX.sym(f"sep_{prim.name}", 4)
-            n, b = v[:3], v[3]
-            R, p = oMi[prim.joint]
-            rows = add(ca.dot(n, n) - 1, 0.0, 0.0)
-            for pt in prim.points:
-                rows += add(ca.dot(n, p + R @ ca.DM(pt)) + prim.radius - b, -np.inf, half)
-            for s in self.object_type.lower_support(n, P_obj):
-                rows += add(s - b, -half, np.inf)
-            out.append((prim, v, rows))
-        return out
+        v = ca.SX.sym(f"sep_{prim.name}", 4)
+        n, b = v[:3], v[3]
+        R, p = oMi[prim.joint]
+        rows = [(ca.dot(n, n) - 1, 0.0, 0.0)]
+        for pt in prim.points:
+            rows.append((ca.dot(n, p + R @ ca.DM(pt)) + prim.radius - b, -np.inf, half))
+        for s in self.object_type.lower_support(n, P_obj):
+            rows.append((s - b, -half, np.inf))
+        return v, rows
 
     def initial_guess(self, q: np.ndarray, obj) -> np.ndarray:
         """Planes between each shape and the object centre, at configuration q."""
@@ -157,3 +157,69 @@ class SeparationConstraints:
             lo = min(float(v) for v in supports)
             out.append(np.r_[n, 0.5 * (hi + lo)])
         return np.concatenate(out) if out else np.zeros(0)
+
+
+@dataclass(frozen=True, eq=False)
+class TangentPlanes(Block):
+    """Non-interpenetration of each contact digit at the final node, by its tangent plane.
+
+    The plane tangent to the digit at rho_i (the digit, convex, lies behind it)
+    must have the object in front of it, up to the tolerance:
+    min_{y in O} n_i^T y - n_i^T rho_i >= -tolerance / 2.  A closed tangential
+    contact has slack tolerance / 2 in it (a free plane of the digit would be
+    exactly active there).  Needed with J1 alone; with J1 + J2 on an object whose
+    closed contacts are tangent (:attr:`GraspObject.tangent_at_closure`) the rows
+    are off: at J1 = J2 = 0 a digit and the object touch with opposite normals and
+    are separated by their common tangent plane, and a row there sits at the
+    solution with a zero multiplier (no strict complementarity) and stalled IPOPT
+    on half of the paper's rows.
+    """
+
+    tolerance: float = PENETRATION_TOLERANCE
+    #: whether the object's closed contacts are tangent (rows off under J1 + J2)
+    tangent_at_closure: bool = True
+
+    def terminal(self, c: Construction) -> None:
+        half = self.tolerance / 2
+        for k, (x, n) in enumerate(zip(c.points, c.normals, strict=True)):
+            for s_lo in c.object_type.lower_support(n, c.P_obj):
+                c.g.add("tangent", s_lo - ca.dot(n, x), -half, np.inf, c.nodes, tag=k)
+
+    def select(self, sel: Selection, bounds: Bounds, x, g, x0) -> None:
+        if sel.planes is Planes.OFF or (
+            sel.objective is Objective.J1_J2 and self.tangent_at_closure
+        ):
+            bounds.relax(g.indices("tangent"))
+
+
+@dataclass(frozen=True, eq=False)
+class SeparatingPlanes(Block):
+    """A separating plane [n_L; b_L] between each hand shape L and the object (see above).
+
+    Built at the nodes ``built`` asks for (the final node, or all); at the final node
+    the contact digits' shapes are left out (``skip``): the tangent planes stand in for
+    them.  At a solve, the planes of the nodes that the solve's mode does not cover
+    are off: their unknowns fixed at the start's values, their rows relaxed.
+    """
+
+    separation: SeparationConstraints
+    built: Planes
+    skip: frozenset = field(default_factory=frozenset)
+
+    def terminal(self, c: Construction) -> None:
+        for node in self.built.nodes(c.nodes):
+            oMn = c.final_placements() if node == c.nodes else c.kin.placements(c.q[node])
+            for prim in self.separation.primitives:
+                if node == c.nodes and prim.name in self.skip:
+                    continue
+                v, rows = self.separation.plane(prim, oMn, c.P_obj)
+                for expr, lower, upper in rows:
+                    c.g.add("plane", expr, lower, upper, node, tag=prim.name)
+                c.x.add("plane", v, -np.inf, np.inf, node, tag=prim.name)
+
+    def select(self, sel: Selection, bounds: Bounds, x, g, x0) -> None:
+        active = set(sel.planes.nodes(len(x.select("configuration"))))
+        for b in x.select("plane"):
+            if b.node not in active:
+                bounds.fix(b.slice, x0[b.slice])
+                bounds.relax(g.indices("plane", b.node, b.tag))

@@ -1,0 +1,113 @@
+"""What a block of the grasp NLP is, and what it reads and writes while the NLP is built.
+
+A block is one concept of the problem (the F_d chain, the coordination of the
+fingers, the contact region, J1, ...).  It is a small immutable object with up to
+three methods, each optional:
+
+* :meth:`Block.stage`: called at every time node n = 1 ... N, in node order: adds
+  the node's unknowns and constraint rows;
+* :meth:`Block.terminal`: called once after the nodes: adds the unknowns, rows and
+  objective terms of the whole problem (most of them at the final node);
+* :meth:`Block.select`: called before every solve: adjusts the bounds of the
+  block's own unknowns and rows to the solve's :class:`Selection` (n_z, the
+  objective, the nodes with separating planes), finding them by name in the
+  problem's layouts.
+
+The blocks write only into the :class:`Construction` they are given, which is
+discarded after the build; the order of the blocks in the problem's list is the
+order of the unknowns and rows.  Adding a block touches no other block.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ...modes import Objective, Planes
+from ..layout import Assembly, Layout
+
+
+@dataclass(frozen=True)
+class Selection:
+    """The solve-time choices of one solve of a built NLP.
+
+    ``n_z``: the synergy amplitudes left free (None: the full model); ``objective``;
+    ``planes``: the nodes whose separating planes are on.
+    """
+
+    n_z: int | None
+    objective: Objective
+    planes: Planes
+
+
+@dataclass
+class Bounds:
+    """Bounds of one solve: lower/upper of the unknowns (x) and of the rows (g)."""
+
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+
+    def fix(self, idx, value) -> None:
+        """Fix unknowns ``idx`` at ``value`` (IPOPT removes them from the problem)."""
+        self.lbx[idx] = value
+        self.ubx[idx] = value
+
+    def relax(self, idx) -> None:
+        """Switch rows ``idx`` off (unbounded on both sides)."""
+        self.lbg[idx] = -np.inf
+        self.ubg[idx] = np.inf
+
+
+@dataclass
+class Construction:
+    """The symbols of an NLP under construction, shared by its blocks during one build.
+
+    ``P_obj``, ``q0``: the object's and the initial configuration's parameters;
+    ``x``, ``g``: the unknowns and rows appended so far; ``q``: the configuration
+    symbol of every node built so far (``q[0]`` is the parameter q_0);
+    ``placements``: the joint placements at the final node; ``points``, ``normals``:
+    the contact points rho_i [m] and the finger surfaces' outward normals at the
+    final node (world frame), set by the contact-point block; ``terms``: the
+    objective's terms by name (each multiplied by its weight parameter).
+    """
+
+    hand: object
+    kin: object
+    object_type: type
+    nodes: int
+    P_obj: ca.SX
+    q0: ca.SX
+    weights: dict[str, ca.SX]
+    x: Assembly = field(default_factory=Assembly)
+    g: Assembly = field(default_factory=Assembly)
+    q: list = field(default_factory=list)
+    placements: list | None = None
+    points: list = field(default_factory=list)
+    normals: list = field(default_factory=list)
+    terms: dict[str, ca.SX] = field(default_factory=dict)
+
+    def final_placements(self) -> list:
+        """Joint placements at the final node q_N (computed once, shared by the blocks)."""
+        if self.placements is None:
+            self.placements = self.kin.placements(self.q[-1])
+        return self.placements
+
+
+class Block:
+    """A piece of the grasp NLP (see the module docstring); the default methods do nothing."""
+
+    #: the objective term this block adds (its weight is a parameter), if any
+    term: str | None = None
+
+    def stage(self, c: Construction, node: int) -> None:
+        """Add node ``node``'s unknowns and rows."""
+
+    def terminal(self, c: Construction) -> None:
+        """Add the unknowns, rows and objective terms of the whole problem."""
+
+    def select(self, sel: Selection, bounds: Bounds, x: Layout, g: Layout, x0) -> None:
+        """Adjust the bounds of this block's unknowns and rows for one solve."""

@@ -1,0 +1,110 @@
+"""The settings of the grasp NLP: the reach's increment bounds and IPOPT's options."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+# IPOPT's barrier parameter, and its push of the start into the interior, for an N-node
+# stage without planes that starts at a KKT point (SolverOptions.warm_central)
+CENTRAL_MU_INIT = 1e-16
+
+
+@dataclass
+class ReachBounds:
+    """Bounds of the per-node increments, as totals over the N nodes (per node: total / N).
+
+    translation [m] and rotation [rad] per wrist component, ``synergy`` per
+    synergy amplitude, ``joint`` [rad] per joint increment of the full model.
+    """
+
+    translation: float = 0.4
+    rotation: float = 3.0
+    synergy: float = 4.0
+    joint: float = math.pi
+
+
+@dataclass
+class SolverOptions:
+    """IPOPT settings: one configuration for every solve of a sweep.
+
+    Besides the tolerances, four IPOPT options that benchmarks/run.py measured
+    on this problem (docs/benchmarks.md, "Optimisations"): how far IPOPT moves
+    the start (and the slacks of the inequality rows) into the interior of the
+    bounds (``bound_push``, ``bound_frac``; 1e-6 instead of IPOPT's 1e-2), barrier
+    subproblems solved loosely (``barrier_tol_factor``; the objective reaches 0
+    on a manifold of grasps, where a barrier subproblem converges only
+    linearly), and MUMPS with the AMD ordering (``mumps_pivot_order = 0``; its
+    default ordering doubles the factor of the synergy NLP at n_z = 10).
+    ``coarse_start``: a problem with N > 1 nodes and no given start first
+    solves the 1-node problem and starts from that grasp, spread evenly over
+    the N nodes (see :meth:`pingrasp.nlp.problem.GraspProblem.solve`); ``warm_mu_init`` is IPOPT's
+    initial barrier parameter for a solve from such a start with planes.
+    Without planes (``warm_central``) the start also carries the 1-node
+    solve's multipliers over (:func:`pingrasp.nlp.start.lift_multipliers`), which
+    makes it a KKT point of the N-node problem to the 1-node solve's accuracy,
+    and IPOPT takes it as given (mu = 1e-16, no push into the interior): it
+    stops without an iteration.  ``closure_length`` [m]: the unit of length of J1
+    in the objective J1 + J2 (see the module docstring).  In metres J1's
+    curvature (~1 per m^2 of contact gap) is three orders below J2's (~1 / r^2
+    for a contact point moving on an object of radius r), and IPOPT's Hessian
+    regularisation, set by J2, damped the closing steps: 0.06 m (a finger's
+    lever arm between a joint and its contact) halved the iterations of the
+    paper's sweep (docs/benchmarks.md, "Optimisations"); for a hand of another
+    size, scale it with the hand.
+    """
+
+    tol: float = 1e-10
+    acceptable_tol: float = 1e-8
+    # with non-interpenetration the contacts close against constraints, and at
+    # tol = 1e-10 IPOPT stops with J1 ~ 3e-11 m^2: those solves use a tighter tol
+    tol_planes: float = 1e-14
+    acceptable_tol_planes: float = 1e-10
+    max_iter: int = 1000
+    print_level: int = 0
+    linear_solver: str = "mumps"
+    bound_push: float = 1e-6
+    bound_frac: float = 1e-6
+    barrier_tol_factor: float = 1000.0
+    mumps_pivot_order: int = 0
+    coarse_start: bool = True
+    warm_mu_init: float = 1e-9
+    warm_central: bool = True
+    closure_length: float = 0.06
+    extra: dict = field(default_factory=dict)
+
+    def ipopt(self, planes: bool = False, warm: bool = False) -> dict:
+        opts = {
+            "tol": self.tol_planes if planes else self.tol,
+            "acceptable_tol": self.acceptable_tol_planes if planes else self.acceptable_tol,
+            "max_iter": self.max_iter,
+            "print_level": self.print_level,
+            "linear_solver": self.linear_solver,
+            "bound_push": self.bound_push,
+            "bound_frac": self.bound_frac,
+            "barrier_tol_factor": self.barrier_tol_factor,
+            "sb": "yes",
+        }
+        if self.linear_solver == "mumps":
+            opts["mumps_pivot_order"] = self.mumps_pivot_order
+        if warm:
+            # the start is a grasp (J = 0): a small barrier parameter; without planes
+            # every multiplier is 0 there, and IPOPT's least-squares estimate of them
+            # is noise that kept it iterating on its dual infeasibility (with planes
+            # the estimate helped; docs/benchmarks.md, "Optimisations")
+            opts["mu_init"] = self.warm_mu_init
+            if not planes:
+                opts["constr_mult_init_max"] = 0.0
+            if not planes and self.warm_central:
+                # the start is a KKT point: the 1-node grasp with its multipliers carried
+                # over (pingrasp.nlp.start.lift_multipliers); IPOPT takes it as given (tiny mu,
+                # no push of x or of the multipliers into the interior) and stops at
+                # once.  With planes the N-node stage has real work to do (the planes'
+                # multipliers are estimated), and a tiny mu lost the box's full-model grasp
+                opts["mu_init"] = CENTRAL_MU_INIT
+                opts["warm_start_init_point"] = "yes"
+                for key in ("bound_push", "bound_frac", "slack_bound_push",
+                            "slack_bound_frac", "mult_bound_push"):  # fmt: skip
+                    opts[f"warm_start_{key}"] = CENTRAL_MU_INIT
+        opts.update(self.extra)
+        return opts

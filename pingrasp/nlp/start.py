@@ -1,0 +1,142 @@
+"""Where a solve starts: the cold start, and the 1-node grasp lifted to N nodes.
+
+Pure functions of a built problem's public layouts and a solution: nothing here
+writes onto a problem (docs/formulation.md, "How a solve starts").
+
+* :func:`cold_start`: no motion (u = 0, q_n = q_0), contacts facing the object,
+  planes between each shape and the object at q_0;
+* :func:`lift`: a 1-node grasp spread evenly over the N nodes, a start that is
+  already a grasp of the N-node problem;
+* :func:`lift_multipliers`: the 1-node solve's multipliers carried along the chain,
+  which make that start a KKT point of the N-node problem.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..model.contacts import facing_angle
+
+
+def cold_start(prob, obj, q0: np.ndarray, trajectory=None) -> np.ndarray:
+    """x0 of a cold start of ``prob``: no motion, contacts facing ``obj``, planes at q_0."""
+    lay = prob.x_layout
+    x0 = np.zeros(prob.n_variables)
+    for b in lay.select("configuration"):
+        x0[b.slice] = q0
+    m = prob.hand.model
+    d = m.createData()
+    pin.forwardKinematics(m, d, q0)
+    pin.updateFramePlacements(m, d)
+    first = lay.one("contacts").start
+    for k, s in enumerate(prob.surfaces):
+        oMf = d.oMf[s.frame_id]
+        to_obj = oMf.rotation.T @ (obj.position - oMf.translation)
+        x0[first + 2 * k] = facing_angle(s, to_obj)
+    guess_planes(prob, x0, obj, trajectory)
+    return x0
+
+
+def guess_planes(prob, x0: np.ndarray, obj, trajectory=None) -> None:
+    """Set the planes of ``x0`` between each shape and the object at each node's posture.
+
+    ``trajectory`` (N + 1, nq): the postures; without it every node's plane is guessed
+    at the posture of node 1 in ``x0``.
+    """
+    if prob.separation is None:
+        return
+    lay = prob.x_layout
+    q_first = x0[lay.slice("configuration", 1)]
+    names = [p.name for p in prob.separation.primitives]
+    cache: dict[int, np.ndarray] = {}
+    for b in lay.select("plane"):
+        if b.node not in cache:
+            q = trajectory[b.node] if trajectory is not None else q_first
+            cache[b.node] = prob.separation.initial_guess(q, obj)
+        i = names.index(b.tag)
+        x0[b.slice] = cache[b.node][4 * i : 4 * i + 4]
+
+
+def coarse_increment(prob, coarse_x: np.ndarray) -> np.ndarray:
+    """The 1-node grasp's increment u_1 = [w_1; joint increments] (Pinocchio's v)."""
+    lay = prob.coarse.x_layout
+    a1 = coarse_x[lay.slice("increment", 1)]
+    return np.r_[coarse_x[lay.slice("wrist", 1)], a1 if prob.S is None else prob.S @ a1]
+
+
+def lift(prob, coarse, obj, q0: np.ndarray) -> np.ndarray:
+    """The 1-node grasp ``coarse`` (a GraspResult) spread evenly over ``prob``'s N nodes.
+
+    Node n is q_0 (+) (n / N) u_1 with u_1 the 1-node increment: the wrist moves
+    along the screw exp(n w_1 / N), the joints linearly, every step is u_1 / N.
+    This is feasible for the N-node problem whenever u_1 is for the 1-node one: the
+    step bounds are the totals divided by N, the joint limits hold on the segment
+    between two postures within them, and the final posture, contacts and
+    final-node planes are those of the 1-node grasp.
+    """
+    N, lay, clay = prob.nodes, prob.x_layout, prob.coarse.x_layout
+    w1, a1 = coarse.x[clay.slice("wrist", 1)], coarse.x[clay.slice("increment", 1)]
+    v = coarse_increment(prob, coarse.x)
+    x0 = np.zeros(prob.n_variables)
+    traj = [q0]
+    for n in range(1, N + 1):
+        x0[lay.slice("wrist", n)] = w1 / N
+        x0[lay.slice("increment", n)] = a1 / N
+        q_n = lay.slice("configuration", n)
+        x0[q_n] = pin.integrate(prob.hand.model, q0, v * (n / N))
+        traj.append(x0[q_n])
+    x0[lay.slice("contacts")] = coarse.x[clay.slice("contacts")]
+    guess_planes(prob, x0, obj, np.vstack(traj))
+    final = {b.tag: b.slice for b in clay.select("plane")}
+    for b in lay.select("plane", N):
+        if b.tag in final:
+            x0[b.slice] = coarse.x[final[b.tag]]
+    return x0
+
+
+def lift_multipliers(prob, coarse, x0: np.ndarray):
+    """The 1-node solution's multipliers carried over to its spread start x0 (planes off).
+
+    ``coarse``: the 1-node :class:`~pingrasp.nlp.problem.Solution`.  Returns
+    (lam_g, lam_x) for IPOPT, or None where the 1-node problem's rows do not map onto
+    ``prob``'s, or the warm stage does not take multipliers.  KKT of the chain q_n =
+    integrate(q_(n-1), u_n) with J at the final node only: the final node's chain
+    multiplier (costate) is the 1-node problem's, as are the multipliers of its
+    coordination rows and of the rows after the nodes (contacts); an earlier node's
+    costate is lambda_n = A_n^T lambda_(n+1), with A_n = d integrate(q_n, u_(n+1)) /
+    dq_n along the spread start (the identity for the joints); coordination rows of
+    earlier nodes get 0.  Bound multipliers: the contacts' and the final posture's
+    are the 1-node problem's, and each node's increment bound multipliers are those of
+    the 1-node increment (exact for the joints, whose costate is the same at every
+    node).  At this start the KKT residual is the 1-node solve's, so IPOPT stops
+    without an iteration.
+    """
+    g, cg, N = prob.g_layout, prob.coarse.g_layout, prob.nodes
+    final_rows, coarse_rows = g.stage_extent(N), cg.stage_extent(1)
+    tail, coarse_tail = g.terminal_start, cg.terminal_start
+    if (
+        not prob.options.warm_central
+        or prob.chain_jacobian is None
+        or final_rows.stop - final_rows.start != coarse_rows.stop - coarse_rows.start
+        or g.size - tail != cg.size - coarse_tail
+    ):
+        return None
+    lg1, lx1 = coarse.lam_g, coarse.lam_x
+    lam_g = np.zeros(g.size)
+    lam_g[tail:] = lg1[coarse_tail:]
+    lam_g[final_rows] = lg1[coarse_rows]
+    lay, clay = prob.x_layout, prob.coarse.x_layout
+    v = coarse_increment(prob, coarse.result.x) / N
+    lam = lg1[cg.slice("chain", 1)]
+    for n in range(N - 1, 0, -1):  # node n's costate from node n + 1's
+        q_n = x0[lay.slice("configuration", n)]
+        lam = np.array(prob.chain_jacobian(q_n, v)).T @ lam
+        lam_g[g.slice("chain", n)] = lam
+    lam_x = np.zeros(prob.n_variables)
+    lam_x[lay.slice("contacts")] = lx1[clay.slice("contacts")]
+    for n in range(1, N + 1):
+        for name in ("wrist", "increment"):
+            lam_x[lay.slice(name, n)] = lx1[clay.slice(name, 1)]
+    lam_x[lay.slice("configuration", N)] = lx1[clay.slice("configuration", 1)]
+    return lam_g, lam_x
