@@ -118,6 +118,15 @@ BLOCKS = [
 ]
 
 
+def command(folder: Path) -> str:
+    """A ``pingrasp`` command in ``folder`` that runs this repository's code (with PYTHONPATH
+    set to it), not whichever installation a ``pingrasp`` on the PATH belongs to."""
+    script = folder / "pingrasp"
+    script.write_text(f'#!/bin/sh\nexec "{sys.executable}" -m pingrasp "$@"\n')
+    script.chmod(0o755)
+    return str(folder)
+
+
 def run_block(commands: list[str], folder: Path, env: dict, keep_from: str | None = None) -> str:
     out, last = [], 0
     for k, cmd in enumerate(commands):
@@ -150,10 +159,11 @@ def main() -> int:
     env = dict(os.environ)
     if "PINGRASP_SYNERGIES" not in env and SANTELLO.is_file():
         env["PINGRASP_SYNERGIES"] = str(SANTELLO)
-    env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
     md = CLI_MD.read_text()
-    with tempfile.TemporaryDirectory() as d:
+    with tempfile.TemporaryDirectory() as d, tempfile.TemporaryDirectory() as b:
         folder = Path(d)
+        env["PATH"] = os.pathsep.join([command(Path(b)), env.get("PATH", "")])
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
         setup(folder)
         for block in BLOCKS:
             commands = block["commands"]
