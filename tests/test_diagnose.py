@@ -1,0 +1,167 @@
+"""Hand diagnostics as a library function: pingrasp.model.diagnose.check_hand and its report."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from pingrasp.model.diagnose import HandReport, check_hand
+from pingrasp.model.hand import resolve_hand_path
+
+HAND_URDF = resolve_hand_path("hand")
+HAND_SPEC = HAND_URDF.with_suffix(".toml")
+HAND_BASIS = HAND_URDF.with_name("hand.synergies.csv")
+
+
+def spec_variant(folder: Path, *edits: tuple[str, str], drop: tuple[str, ...] = ()) -> Path:
+    """A copy of the human hand's spec (its URDF and default basis by absolute path) with
+    text ``edits`` (old, new) and the sections ``drop`` left out."""
+    text = HAND_SPEC.read_text()
+    text = text.replace('urdf = "hand.urdf"', f'urdf = "{HAND_URDF}"')
+    text = text.replace('default = "hand.synergies.csv"', f'default = "{HAND_BASIS}"')
+    for section in drop:
+        text = re.sub(rf"\n\[{re.escape(section)}\]\n(?:[^\[\n][^\n]*\n|\n)*", "\n", text)
+        assert f"[{section}]" not in text, section
+    for old, new in edits:
+        assert old in text, old
+        text = text.replace(old, new, 1)
+    path = folder / "variant.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture
+def no_env_matrix(monkeypatch):
+    monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
+
+
+def test_the_good_hand_has_no_problems(no_env_matrix):
+    report = check_hand("hand")
+    assert isinstance(report, HandReport)
+    assert report.problems == [] and report.ok
+    assert report.nq == 27 and report.nv == 26 and report.n_joints == 20
+    assert len(report.joints) == 20
+    pip = next(j for j in report.joints if j.name == "index_pip")
+    assert pip.type == "revolute" and pip.dof == 1 and pip.lower == 0.0
+    assert pip.upper == pytest.approx(1.92)
+    assert [s.role for s in report.contact_surfaces] == [
+        "thumb", "index", "middle", "ring", "little"
+    ]  # fmt: skip
+    thumb = report.contact_surfaces[0]
+    assert thumb.link == "thumb_distal" and thumb.kind == "cylinder"
+    assert thumb.radius == pytest.approx(0.009)
+    # without $PINGRASP_SYNERGIES: the hand's own default basis, one to one
+    syn = report.synergies
+    assert syn.from_default and syn.own and syn.rows_read == 20
+    assert all(row.source == row.joint and row.inside for row in syn.rows)
+    assert len(report.ratios) == 4 and len(report.bands) == 3
+    assert report.hand is not None and report.hand.n_joints == 20
+
+
+def test_the_good_hand_with_santello_has_no_problems(with_santello):
+    report = check_hand("hand")
+    assert report.problems == []
+    syn = report.synergies
+    assert not syn.own and not syn.from_default and syn.n_rows == 20 and syn.n_components == 15
+    row = next(r for r in syn.rows if r.joint == "index_mcp_abd")
+    assert row.source == "index_mcp_abduction" and row.sign == 1.0
+
+
+def test_missing_link_and_joint_are_named_problems(no_env_matrix, tmp_path):
+    spec = spec_variant(
+        tmp_path,
+        ('little = "little_distal"\n', 'little = "little_distal"\nghost = "no_such_link"\n'),
+        ("\nring_mcp_abd = -0.1\n", "\nring_mcp_abd = -0.1\nwrist_roll = 0.2\n"),
+        ('joint = "index_dip"', 'joint = "index_dop"'),
+    )
+    report = check_hand(HAND_URDF, spec)
+    assert report.problems == [
+        "contact role 'ghost' names link 'no_such_link', which the URDF does not have",
+        "the spec names joint 'index_dop' (in [[coordination.ratio]]), which the URDF does not "
+        "have",
+        "the spec names joint 'wrist_roll' (in [posture]), which the URDF does not have",
+    ]
+    # and still a report of everything else, from the hand without the bad entries
+    assert [s.role for s in report.contact_surfaces] == [
+        "thumb", "index", "middle", "ring", "little"
+    ]  # fmt: skip
+    assert len(report.ratios) == 3 and len(report.joints) == 20
+    assert report.synergies is not None and report.synergies.rows_read == 20
+
+
+def test_a_contact_link_without_geometry_is_a_problem(no_env_matrix, tmp_path):
+    spec = spec_variant(tmp_path, ('thumb = "thumb_distal"', 'thumb = "index_mcp_link"'))
+    report = check_hand(spec)  # the spec names its URDF
+    assert len(report.problems) == 1
+    assert report.problems[0].startswith("contact role 'thumb': contact link 'index_mcp_link'")
+    assert "no collision geometry" in report.problems[0]
+    assert "thumb" not in [s.role for s in report.contact_surfaces]
+
+
+def test_contact_roles_that_all_fail_are_not_reported_as_none_defined(no_env_matrix, tmp_path):
+    """issue 16: "the spec defines no contact roles" was said when it defined three, all bad."""
+    contacts = '[contacts]\nthumb = "index_mcp_link"\nindex = "no_link"\nmiddle = "palm_x"\n'
+    spec = spec_variant(tmp_path, ("[synergy_map]\n", contacts + "\n[synergy_map]\n"),
+                        drop=("contacts",))  # fmt: skip
+    report = check_hand(spec)
+    assert report.contact_surfaces == []
+    assert len(report.problems) == 3
+    assert not any("defines no contact roles" in p for p in report.problems)
+
+
+def test_a_spec_without_contact_roles_is_told_so(no_env_matrix, tmp_path):
+    report = check_hand(spec_variant(tmp_path, drop=("contacts",)))
+    assert report.problems == [
+        "the spec defines no contact roles ([contacts]): scenarios must name links directly"
+    ]
+
+
+def test_no_synergy_map_is_fine_for_a_hand_with_a_default_basis(with_santello, tmp_path):
+    """issue 16: a missing [synergy_map] is no problem for a hand meant to use its own basis."""
+    spec = spec_variant(tmp_path, drop=("synergy_map",))
+    report = check_hand(spec, synergy_file=HAND_BASIS)  # its own basis, given
+    assert report.problems == [] and report.synergies.own
+    report = check_hand(spec)  # $PINGRASP_SYNERGIES (Santello's) cannot map without the map ...
+    assert not any("not in the spec's [synergy_map]" in p for p in report.problems)
+    assert [p.split(":")[0] for p in report.problems] == ["synergy mapping"]
+
+
+def test_no_synergy_map_and_no_default_basis_is_still_a_problem(no_env_matrix, tmp_path):
+    spec = spec_variant(tmp_path, drop=("synergy_map", "synergies"))
+    report = check_hand(spec)
+    assert report.synergies is None  # no matrix: the mapping is not checked
+    assert len(report.problems) == 1
+    assert report.problems[0].startswith(
+        "20 joint(s) not in the spec's [synergy_map] (the synergies never move them): "
+    )
+    report = check_hand(spec, synergy_file=HAND_BASIS)  # its own derived basis: fine
+    assert report.problems == [] and report.synergies.own
+
+
+def test_a_missing_default_basis_is_a_problem(no_env_matrix, tmp_path):
+    """The one problem of a hand whose default basis is not there (none for its map)."""
+    edit = (f'default = "{HAND_BASIS}"', 'default = "gone.csv"')
+    spec = spec_variant(tmp_path, edit, drop=("synergy_map",))
+    report = check_hand(spec)
+    assert report.synergies is None
+    assert len(report.problems) == 1, report.problems
+    assert report.problems[0].startswith("default synergy basis:")
+    assert "gone.csv" in report.problems[0]
+
+
+def test_posture_and_limits_problems(no_env_matrix, tmp_path):
+    spec = spec_variant(tmp_path, ("\nring_mcp_abd = -0.1\n", "\nring_mcp_abd = 3.0\n"))
+    report = check_hand(spec)
+    assert report.problems == [
+        "[posture] ring_mcp_abd = 3.0000 rad is outside its limits [-0.5200, 0.3500] rad "
+        "(it is clipped)"
+    ]
+
+
+def test_an_unloadable_hand_raises(tmp_path):
+    from pingrasp.exceptions import HandFileError
+
+    with pytest.raises(HandFileError, match="URDF file not found"):
+        check_hand(tmp_path / "nohand.urdf")
