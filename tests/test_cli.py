@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 import os
 import subprocess
@@ -10,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from pingrasp.cli import main as cli
 from pingrasp.cli.main import main
+from pingrasp.cli.parser import build_parser
 
 REPO = Path(__file__).resolve().parents[1]
 SUBCOMMANDS = ["solve", "sweep", "show", "check-hand", "analyse", "synergies"]
@@ -98,6 +99,37 @@ def test_python_m_pingrasp_help(tmp_path):
     assert proc.stdout.startswith("usage: pingrasp")
     for sub in SUBCOMMANDS:
         assert sub in proc.stdout
+
+
+def test_the_console_script_entry_point_is_main():
+    """pyproject's [project.scripts] pingrasp names pingrasp.cli.main:main."""
+    tomllib = pytest.importorskip("tomllib")  # Python >= 3.11
+    target = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]["pingrasp"]
+    module, _, name = target.partition(":")
+    assert getattr(importlib.import_module(module), name) is main
+
+
+def test_option_choices_are_the_modes(capsys):
+    from pingrasp.modes import Objective, Planes
+
+    main(["solve", "--help"])
+    out = capsys.readouterr().out
+    assert "{" + ",".join(Objective.values()) + "}" in out
+    assert "{" + ",".join(Planes.values()) + "}" in out
+    for value in Objective.values():  # every objective parses (case and spaces ignored)
+        args = build_parser().parse_args(["solve", "tripod", "--objective", value.upper()])
+        assert args.objective is Objective.parse(value)
+
+
+def test_result_stem_and_summary(saved):
+    from pingrasp.cli.format import format_summary, result_stem
+    from pingrasp.result import GraspResult
+
+    result = GraspResult.load(saved)
+    assert result_stem("tripod", result) == "tripod_full_all_j1+j2"
+    text = format_summary(result, "tripod")
+    assert text.splitlines()[0].startswith("tripod: full-joint model, objective j1+j2, N = 10")
+    assert "  converged        yes" in text and "  J1               " in text
 
 
 # -- solve ---------------------------------------------------------------------------------------
@@ -194,10 +226,12 @@ def test_solve_missing_export_module_fails_before_solving(capsys, monkeypatch, t
 
 
 def test_unexpected_exceptions_keep_their_traceback(monkeypatch, saved):
-    def boom(args):
+    from pingrasp.result import GraspResult
+
+    def boom(*args, **kwargs):
         raise RuntimeError("a bug")
 
-    monkeypatch.setattr(cli, "cmd_show", boom)
+    monkeypatch.setattr(GraspResult, "load", boom)
     with pytest.raises(RuntimeError, match="a bug"):
         main(["show", str(saved)])
 
@@ -276,6 +310,7 @@ def test_analyse_uses_the_result_normals_as_inward_normals(saved):
 
     from pingrasp.model.objects import make_object
     from pingrasp.result import GraspResult
+    from pingrasp.study.sweep import object_normals  # the library's (the CLI has none)
 
     r = GraspResult.load(saved)
     centre = np.asarray(r.object["position"])
@@ -283,7 +318,7 @@ def test_analyse_uses_the_result_normals_as_inward_normals(saved):
     inward /= np.linalg.norm(inward, axis=1, keepdims=True)
     n = r.contact_normals / np.linalg.norm(r.contact_normals, axis=1, keepdims=True)
     assert np.all(np.sum(inward * n, axis=1) > 0.99)  # a J1 + J2 grasp: J2 = 0
-    surface = cli.object_normals(make_object(r.object), r.contact_points)
+    surface = object_normals(make_object(r.object), r.contact_points)
     np.testing.assert_allclose(surface, inward, atol=1e-9)
 
 

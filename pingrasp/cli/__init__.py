@@ -1,0 +1,1 @@
+"""The ``pingrasp`` command line (entry point :func:`pingrasp.cli.main.main`)."""

@@ -1,0 +1,314 @@
+"""The ``pingrasp`` command's arguments: :func:`build_parser` and the argument types.
+
+Each subcommand's parser names the function that runs it (``args.func``), in the
+module of that subcommand.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from .. import __version__
+from ..exceptions import ScenarioError
+from ..modes import Objective, Planes
+from . import analyse, check_hand, show, solve, sweep, synergies
+from .common import DEFAULT_OUT, EXIT_USAGE
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (``pingrasp: error: ...``) instead of usage + error."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"pingrasp: error: {message} (see '{self.prog} --help')\n")
+
+
+def count(text: str) -> int:
+    """A whole number >= 1 (n_z, nodes, jobs)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {value}")
+    return value
+
+
+def objective(text: str) -> Objective:
+    """An objective, j1 or j1+j2 (case and spaces ignored)."""
+    try:
+        return Objective.parse(text)
+    except ScenarioError:
+        raise argparse.ArgumentTypeError(
+            f"objective must be one of {', '.join(Objective.values())}, got {text!r}"
+        ) from None
+
+
+def nonnegative(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return value
+
+
+def edges(text: str) -> int:
+    value = count(text)
+    if value < 3:
+        raise argparse.ArgumentTypeError(f"a friction cone needs at least 3 edges, got {value}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = Parser(
+        prog="pingrasp",
+        description="Human-like grasps by optimisation with postural synergies "
+        "(URDF hands through Pinocchio, CasADi, IPOPT). Units: SI (m, rad, s).",
+        epilog="Synergy solves need a synergy matrix: --synergy-file FILE, the scenario's "
+        "synergy_file, $PINGRASP_SYNERGIES (e.g. Santello's, from SynGrasp), or else the "
+        "hand's default basis (its spec's [synergies] default; pingrasp's hands ship one). "
+        "Exit codes: 0 ok, 1 not converged / problems found, 2 user error.",
+    )
+    parser.add_argument("--version", action="version", version=f"pingrasp {__version__}")
+    parser.add_argument(
+        "--traceback",
+        action="store_true",
+        help="show the full traceback of user errors too (for bug reports)",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", required=True)
+    add_solve(sub)
+    add_sweep(sub)
+    add_show(sub)
+    add_check_hand(sub)
+    add_analyse(sub)
+    add_synergies(sub)
+    return parser
+
+
+SYNERGY_FILE_HELP = (
+    "synergy matrix (.csv joint,mean_rad,pc1..pcK; .npy; .npz; SynGrasp .mat or its folder); "
+    "default: the scenario's synergy_file, else $PINGRASP_SYNERGIES, else the hand's default "
+    "basis (its spec's [synergies] default)"
+)
+
+
+def add_solve(sub) -> None:
+    p = sub.add_parser(
+        "solve",
+        help="solve one grasp and save the result",
+        description="Solve one grasp scenario with IPOPT, check it with coal, save "
+        "DIR/<scenario>_<model>_<n_z>_<objective>.json and .npz (n_z is 'all' for the "
+        "full-joint model) and print a summary: IPOPT status, converged (J1 <= 1e-12 m^2 and, "
+        "for j1+j2, |J2| <= 1e-10), J1 [m^2], J2 [-], iterations, solve and build time [s], "
+        "coal's contact gap and penetration [m].",
+        epilog="Exit codes: 0 converged, 1 solved but not converged, 2 user error "
+        "(e.g. no synergy matrix: give one, or use --full).",
+    )
+    p.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        help="a scenario .toml file or a built-in name (tripod, prismatic)",
+    )
+    model = p.add_mutually_exclusive_group()
+    model.add_argument(
+        "--synergies",
+        metavar="N",
+        type=count,
+        dest="n_z",
+        help="synergy model with the first N synergies (n_z, 1..15 for Santello's matrix)",
+    )
+    model.add_argument(
+        "--full",
+        action="store_true",
+        help="full-joint model with the spec's finger coordination (no synergy matrix needed)",
+    )
+    p.add_argument(
+        "--objective",
+        type=objective,
+        metavar="{" + ",".join(Objective.values()) + "}",
+        help="J1 (contact closure, paper Eq. 4) or J1 + J2 (plus tangential contact, Eq. 5)",
+    )
+    p.add_argument("--nodes", type=count, metavar="N", help="time nodes N of the reach (>= 1)")
+    p.add_argument(
+        "--non-penetration",
+        choices=Planes.values(),
+        help="non-interpenetration of hand and object: off (the paper's problem), at the "
+        "final node, or at every node (default: the scenario's non_penetration)",
+    )
+    p.add_argument("--hand", metavar="URDF", help="hand URDF, spec .toml or built-in name")
+    p.add_argument("--spec", metavar="SPEC", help="hand spec .toml (default: beside the URDF)")
+    p.add_argument("--synergy-file", metavar="FILE", help=SYNERGY_FILE_HELP)
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default=DEFAULT_OUT,
+        help=f"folder of the result files (default: ./{DEFAULT_OUT})",
+    )
+    p.add_argument("--html", metavar="FILE", help="also write a standalone HTML scene (meshcat)")
+    p.add_argument("--png", metavar="FILE", help="also write a figure of the grasp (PNG)")
+    p.set_defaults(func=solve.run)
+
+
+def add_sweep(sub) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="sweep n_z and the objective (the paper's Tables 1 and 2)",
+        description="Solve every grasp for every n_z and objective (and the full-joint "
+        "model), then write the tables (J1 [m^2], J2 [-], iterations, times [s]) and the "
+        "objectives plot into DIR. Finished rows are kept in DIR/rows: an interrupted "
+        "sweep resumes where it stopped.",
+        epilog="Exit codes: 0 every row ran (converged or not: see the tables), 1 some row "
+        "raised an error, 2 user error.",
+    )
+    p.add_argument(
+        "--grasps",
+        nargs="+",
+        default=["prismatic", "tripod"],
+        metavar="GRASP",
+        help="scenario names or .toml files (default: prismatic tripod)",
+    )
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default=f"{DEFAULT_OUT}/sweep",
+        help=f"output folder (default: ./{DEFAULT_OUT}/sweep)",
+    )
+    p.add_argument(
+        "--jobs",
+        type=count,
+        default=1,
+        metavar="K",
+        help="parallel solves (worker processes; default 1)",
+    )
+    p.add_argument("--synergy-file", metavar="FILE", help=SYNERGY_FILE_HELP)
+    p.add_argument(
+        "--n-z",
+        nargs="*",
+        type=count,
+        metavar="N",
+        help="synergy counts to solve (default: 15 14 ... 1); with no value: "
+        "the full-joint model only",
+    )
+    p.add_argument(
+        "--objectives",
+        nargs="+",
+        type=objective,
+        default=[Objective.J1_J2, Objective.J1],
+        metavar="OBJ",
+        help="objectives, j1+j2 and/or j1 (default: both)",
+    )
+    p.add_argument("--no-full", action="store_true", help="leave out the full-joint model")
+    p.set_defaults(func=sweep.run)
+
+
+def add_show(sub) -> None:
+    p = sub.add_parser(
+        "show",
+        help="show a saved result (summary, HTML scene, figure)",
+        description="Load a saved result and write it as an HTML scene and/or a figure; "
+        "with neither option, print its summary.",
+        epilog="Exit codes: 0 ok, 2 user error (missing or malformed result, missing module).",
+    )
+    p.add_argument("result", metavar="RESULT", help="a result: its stem, .json or .npz")
+    p.add_argument("--html", metavar="FILE", help="write a standalone HTML scene (meshcat)")
+    p.add_argument("--png", metavar="FILE", help="write a figure of the grasp (PNG)")
+    p.set_defaults(func=show.run)
+
+
+def add_check_hand(sub) -> None:
+    p = sub.add_parser(
+        "check-hand",
+        help="report what pingrasp reads from a hand, and every problem it finds",
+        description="Load a hand and report its joints (type, axis, limits in rad and deg), "
+        "contact surfaces (primitive, radius and half-length in m), synergy mapping (when a "
+        "matrix is available), coordination constraints, and every problem found.",
+        epilog="Exit codes: 0 no problem, 1 problems listed, 2 the hand cannot be loaded.",
+    )
+    p.add_argument("urdf", metavar="URDF", help="hand URDF, spec .toml, or built-in name")
+    p.add_argument("--spec", metavar="SPEC", help="hand spec .toml (default: beside the URDF)")
+    p.add_argument(
+        "--synergy-file",
+        metavar="FILE",
+        help="synergy matrix to map onto the hand (default: $PINGRASP_SYNERGIES; "
+        "without one the mapping is not checked)",
+    )
+    p.set_defaults(func=check_hand.run)
+
+
+def add_synergies(sub) -> None:
+    p = sub.add_parser(
+        "synergies",
+        help="synergy bases: derive a hand's own from its grasps",
+        description="Synergy bases of a hand. 'derive' solves the full-joint-model grasps "
+        "(J1 + J2, finger coordination) of a seeded grasp family and writes the principal "
+        "components of their postures (pingrasp.derive).",
+    )
+    ssub = p.add_subparsers(dest="synergies_command", metavar="ACTION", required=True)
+    d = ssub.add_parser(
+        "derive",
+        help="derive a hand's synergy basis from its own grasps",
+        description="Solve the grasps of a family (grasp types by contact roles of the hand's "
+        "spec; spheres, cylinders, boxes, capsules of everyday sizes placed in front of the "
+        "hand) with the full joint model, J1 + J2 and the spec's coordination; take the "
+        "principal components of the converged postures (mean + eigen-postures by decreasing "
+        "variance) and write them as FILE (.csv: joint, mean_rad, pc1..pcK, the hand's joints) "
+        "and FILE's .json sidecar (command, seed, family hash, versions, variance per "
+        "component, every grasp). The same command, seed and versions give identical files, "
+        'whatever --jobs. Name the file in the hand\'s spec ([synergies] default = "FILE") to '
+        "make it the hand's default basis.",
+        epilog="Exit codes: 0 basis written, 2 user error (bad hand or family, too few grasps "
+        "converged).",
+    )
+    d.add_argument("--hand", metavar="URDF", required=True, help="hand URDF, spec or built-in name")
+    d.add_argument("--spec", metavar="SPEC", help="hand spec .toml (default: beside the URDF)")
+    d.add_argument("--out", metavar="FILE", required=True, help="the basis to write (.csv)")
+    d.add_argument(
+        "--family",
+        metavar="FILE",
+        help="grasp family .toml (default: the built-in scenarios/derive/everyday.toml)",
+    )
+    d.add_argument(
+        "--seed", type=int, metavar="N", help="seed of the draws (default: the family's)"
+    )
+    d.add_argument(
+        "--jobs", type=count, default=1, metavar="K", help="parallel solves (worker processes)"
+    )
+    d.set_defaults(func=synergies.run_derive)
+
+
+def add_analyse(sub) -> None:
+    p = sub.add_parser(
+        "analyse",
+        aliases=["analyze"],
+        help="grasp analysis of a saved result: force closure, epsilon, GWS volume",
+        description="Force closure and Ferrari-Canny quality of a saved grasp: hard point "
+        "contacts with Coulomb friction at the result's contact points, torques about the "
+        "object centre divided by the object radius L [m], so wrenches are in N and epsilon "
+        "is dimensionless (per 1 N of normal force).",
+        epilog="Exit codes: 0 the analysis ran (whether or not in force closure), 2 user error.",
+    )
+    p.add_argument("result", metavar="RESULT", help="a result: its stem, .json or .npz")
+    p.add_argument(
+        "--mu",
+        type=nonnegative,
+        default=0.5,
+        help="Coulomb friction coefficient [-] (default 0.5)",
+    )
+    p.add_argument(
+        "--edges", type=edges, default=8, metavar="M", help="friction-cone edges (default 8)"
+    )
+    p.add_argument(
+        "--normals",
+        choices=("finger", "object"),
+        default="finger",
+        help="contact normals: the finger surfaces' (default; the result's contact_normals) "
+        "or the object surface's at the contact points (they agree when J2 = 0)",
+    )
+    p.add_argument(
+        "--no-linf",
+        action="store_true",
+        help="skip the L-infinity wrench space (its hull is slow for many contacts)",
+    )
+    p.set_defaults(func=analyse.run)

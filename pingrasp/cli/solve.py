@@ -1,0 +1,64 @@
+"""``pingrasp solve SCENARIO``: one grasp, saved and summarised."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..modes import HandModel, Planes
+from .common import EXIT_FAILED, EXIT_OK, exporters, missing_matrix, synergy_path
+from .format import format_summary, result_stem, sci
+
+
+def scenario_of(args):
+    """The scenario file with the command line's changes (validated)."""
+    from ..study.scenario import Scenario
+
+    sc = Scenario.load(args.scenario)
+    synergy_file = synergy_path(args.synergy_file)
+    planes = args.non_penetration
+    changes = dict(
+        objective=args.objective,
+        nodes=args.nodes,
+        non_penetration=None if planes is None else Planes.parse(planes, "--non-penetration"),
+        hand=args.hand,
+        spec=args.spec,
+        synergy_file=None if synergy_file is None else str(synergy_file),
+    )
+    if args.full:
+        changes["model"] = HandModel.FULL
+    elif args.n_z is not None:
+        changes["n_z"] = args.n_z
+    if args.hand and not args.spec:
+        sc.spec = None  # the scenario's spec belongs to the scenario's hand
+    return sc.replace(**changes)
+
+
+def run(args) -> int:
+    from ..study.scenario import Solver
+
+    exports = exporters(args.html, args.png)
+    sc = scenario_of(args)
+    if sc.model == HandModel.SYNERGY and sc.synergy_source() is None:
+        raise missing_matrix(
+            "or solve without synergies, with the full-joint model: "
+            f"pingrasp solve {args.scenario} --full"
+        )
+    solver = Solver()
+    result = solver.solve(sc)
+    print(format_summary(result, sc.name))
+    stem = Path(args.out) / result_stem(sc.name, result)
+    for path in result.save(stem):
+        print(f"wrote {path}")
+    hand = solver.hand(sc)
+    for export, path, what in exports:
+        written = export(result, path, hand=hand)
+        print(f"wrote {written or path} ({what})")
+    if not result.converged:
+        print(
+            f"pingrasp: the solve did not converge (IPOPT status {result.status}, "
+            f"J1 = {sci(result.J1, 'm^2')}, J2 = {sci(result.J2)})",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
+    return EXIT_OK
