@@ -150,7 +150,21 @@ def check_hand(
     path = find_synergies(synergy_file)  # explicit or $PINGRASP_SYNERGIES; a missing one raises
     clean, problems = valid_entries(urdf, spec)
     hand = Hand(urdf, clean)
-    report = HandReport(
+    if not spec.contacts:
+        problems.append(
+            "the spec defines no contact roles ([contacts]): scenarios must name links directly"
+        )
+    synergies = synergy_facts(hand, path, problems)
+    own = synergies is not None and synergies.own
+    not_in_map = [n for n in hand.joint_names if n not in clean.synergy_map]
+    if not_in_map and not own and spec.default_synergies is None:
+        problems.append(
+            f"{len(not_in_map)} joint(s) not in the spec's [synergy_map] (the synergies never "
+            f"move them): {listing(not_in_map, 8)}"
+        )
+    problems += coordination_problems(hand)
+    problems += posture_problems(hand)
+    return HandReport(
         name=hand.name,
         urdf=hand.urdf_path,
         spec=spec.path,
@@ -161,27 +175,12 @@ def check_hand(
             SurfaceFact(r, s.link, s.kind, s.radius, s.half_length)
             for r, s in hand.contact_surfaces.items()
         ],
-        synergies=None,
+        synergies=synergies,
         ratios=list(clean.ratios),
         bands=list(clean.bands),
         problems=problems,
         hand=hand,
     )
-    if not spec.contacts:
-        problems.append(
-            "the spec defines no contact roles ([contacts]): scenarios must name links directly"
-        )
-    report.synergies = synergy_facts(hand, path, problems)
-    own = report.synergies is not None and report.synergies.own
-    not_in_map = [n for n in hand.joint_names if n not in clean.synergy_map]
-    if not_in_map and not own and spec.default_synergies is None:
-        problems.append(
-            f"{len(not_in_map)} joint(s) not in the spec's [synergy_map] (the synergies never "
-            f"move them): {listing(not_in_map, 8)}"
-        )
-    problems += coordination_problems(hand)
-    problems += posture_problems(hand)
-    return report
 
 
 def hand_sources(urdf_or_name: str | Path, spec: str | Path | HandSpec | None = None):
