@@ -3,7 +3,9 @@
     python docs/make_cli_examples.py
 
 Each transcript below is a code block of docs/cli.md whose first line is
-``$ <its first command>``; the commands run in order in one temporary folder
+``$ <its first command>``; the commands run this repository's ``pingrasp``
+(``python -m pingrasp`` with the repository first on PYTHONPATH, whatever
+installation a ``pingrasp`` on the PATH belongs to) in order in one temporary folder
 (the later ones read the results of the earlier ones), with Santello's matrix
 from $PINGRASP_SYNERGIES or ../shared/data (unset for the commands marked so),
 and the block is replaced by what they printed (stdout and stderr, as a
