@@ -53,7 +53,7 @@ from pingrasp.model.hand import Hand  # noqa: E402
 from pingrasp.nlp.problem import J1_TOL, J2_TOL  # noqa: E402
 from pingrasp.result import atomic_write_text  # noqa: E402
 from pingrasp.study.sweep import read_row, run_sweep  # noqa: E402
-from pingrasp.synergies.basis import map_onto_hand, read_synergies  # noqa: E402
+from pingrasp.synergies import map_onto_hand, read_synergies  # noqa: E402
 
 OUT = DOCS / "synergies"
 MD = DOCS / "synergies.md"

@@ -12,7 +12,7 @@ Units: metres.
 import time
 
 from pingrasp import Scenario, Solver
-from pingrasp.synergies.basis import find_synergies
+from pingrasp.synergies import find_synergies
 
 base = Scenario.load("tripod")
 if find_synergies(hand=base.hand) is not None:

@@ -11,7 +11,7 @@ this hand's joints, so its synergy map is one-to-one.  Without a synergy matrix
 from pathlib import Path
 
 from pingrasp import Scenario, Solver
-from pingrasp.synergies.basis import find_synergies
+from pingrasp.synergies import find_synergies
 
 urdf = Path(__file__).resolve().parents[1] / "urdf" / "paradigmatic.urdf"
 

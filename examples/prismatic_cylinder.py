@@ -8,7 +8,7 @@ matrix ($PINGRASP_SYNERGIES unset) the full-joint model runs instead.
 """
 
 from pingrasp import Scenario, Solver
-from pingrasp.synergies.basis import find_synergies
+from pingrasp.synergies import find_synergies
 
 scenario = Scenario.load("prismatic")  # built-in scenarios/prismatic.toml
 if find_synergies(hand=scenario.hand) is not None:

@@ -11,7 +11,7 @@ The whole sweep of the paper is `pingrasp sweep` (pingrasp.study.sweep.run_sweep
 import sys
 
 from pingrasp import Scenario, Solver
-from pingrasp.synergies.basis import find_synergies
+from pingrasp.synergies import find_synergies
 
 n_z_values = [int(a) for a in sys.argv[1:]] or [15, 8, 4, 2, 1]
 scenario = Scenario.load("tripod")

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 from pingrasp import Scenario, Solver
-from pingrasp.synergies.basis import find_synergies
+from pingrasp.synergies import find_synergies
 
 scenario = Scenario.load("tripod")  # built-in scenarios/tripod.toml: a 6 cm sphere
 if find_synergies(hand=scenario.hand) is not None:

@@ -22,7 +22,7 @@ from .model.objects import Cylinder, GraspObject, Sphere
 from .nlp.problem import GraspProblem, ReachBounds, SolverOptions
 from .result import GraspResult
 from .study.scenario import Scenario, Solver, solve
-from .synergies.basis import SynergyBasis, load_synergies, map_onto_hand
+from .synergies import SynergyBasis, load_synergies, map_onto_hand
 
 __version__ = "0.1.0"
 

@@ -25,7 +25,7 @@ from pingrasp.study.derive import (
     write_basis,
 )
 from pingrasp.study.scenario import Scenario, Solver
-from pingrasp.synergies.basis import (
+from pingrasp.synergies import (
     ENV_VAR,
     SynergyBasis,
     default_synergy_path,

@@ -12,7 +12,7 @@ import scipy.io
 
 from pingrasp.exceptions import PingraspError, SynergyError
 from pingrasp.model.hand import Hand, HandSpec, SynergyLink, resolve_hand_path
-from pingrasp.synergies.basis import (
+from pingrasp.synergies import (
     ENV_VAR,
     SYNGRASP_JOINTS,
     MappedSynergies,

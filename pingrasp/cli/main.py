@@ -425,7 +425,7 @@ def _synergy_path(value: str | None) -> Path | None:
     """An explicit --synergy-file, checked now so the error names the option."""
     if value is None:
         return None
-    from ..synergies.basis import find_synergies
+    from ..synergies import find_synergies
 
     try:
         return find_synergies(value)
@@ -434,7 +434,7 @@ def _synergy_path(value: str | None) -> Path | None:
 
 
 def _missing_matrix(*hints: str) -> UserError:
-    from ..synergies.basis import load_synergies
+    from ..synergies import load_synergies
 
     try:
         load_synergies()
@@ -513,7 +513,7 @@ def _scenario_hand(sc):
 
 def cmd_solve(args) -> int:
     from ..study.scenario import Scenario, Solver
-    from ..synergies.basis import find_synergies
+    from ..synergies import find_synergies
 
     exports = _exporters(args.html, args.png)
     sc = Scenario.load(args.scenario)
@@ -566,7 +566,7 @@ def cmd_solve(args) -> int:
 
 def cmd_sweep(args) -> int:
     from ..study.scenario import Scenario, resolve_scenario_path
-    from ..synergies.basis import find_synergies
+    from ..synergies import find_synergies
 
     scenarios = []
     for g in args.grasps:
@@ -877,7 +877,7 @@ def _rad(x: float) -> str:
 
 
 def cmd_check_hand(args) -> int:
-    from ..synergies.basis import (
+    from ..synergies import (
         default_synergy_path,
         find_synergies,
         is_hand_basis,
@@ -983,7 +983,7 @@ def cmd_check_hand(args) -> int:
 
 
 def _print_mapping(hand, mapped, problems: list[str]) -> None:
-    from ..synergies.basis import is_hand_basis
+    from ..synergies import is_hand_basis
 
     spec, lower, upper = hand.spec, hand.lower, hand.upper
     own = mapped.basis is not None and is_hand_basis(mapped.basis, hand)

@@ -71,7 +71,7 @@ from ..analysis.verify import link_distances
 from ..exceptions import ScenarioError, SynergyError, unknown_names
 from ..model.hand import Hand, HandSpec
 from ..model.objects import OBJECT_TYPES, make_object
-from ..synergies.basis import CSV_MEAN_COLUMN, SynergyBasis
+from ..synergies import CSV_MEAN_COLUMN, SynergyBasis
 from .provenance import code_digest, file_digest, versions
 
 if sys.version_info >= (3, 11):

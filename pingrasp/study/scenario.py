@@ -203,9 +203,9 @@ class Scenario:
         else its hand's default basis; None for the full model or when there is none.
 
         The one resolution every entry point uses (:func:`solve`, the sweep, derive, the
-        command line): :func:`pingrasp.synergies.basis.find_synergies` with the hand.
+        command line): :func:`pingrasp.synergies.find_synergies` with the hand.
         """
-        from ..synergies.basis import find_synergies
+        from ..synergies import find_synergies
 
         if self.model == "full":
             return None
@@ -213,7 +213,7 @@ class Scenario:
 
     def load_synergies(self, hand: Hand):
         """The synergy matrix mapped onto the hand, or None for the full model."""
-        from ..synergies.basis import load_synergies, map_onto_hand
+        from ..synergies import load_synergies, map_onto_hand
 
         if self.model == "full":
             return None
@@ -268,7 +268,7 @@ class Solver:
     @staticmethod
     def _synergy_source(sc: Scenario, hand: Hand) -> str:
         """The file a synergy scenario will read, resolved now (the environment may change)."""
-        from ..synergies.basis import find_synergies
+        from ..synergies import find_synergies
 
         if sc.model == "full":
             return ""

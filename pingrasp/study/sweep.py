@@ -292,7 +292,7 @@ def row_stem(grasp: str, model: str, n_z: int | None, objective: str) -> str:
 
 
 def _synergy_path(sc: Scenario) -> Path | None:
-    from ..synergies.basis import find_synergies
+    from ..synergies import find_synergies
 
     return find_synergies(None, sc.synergy_file)
 
@@ -587,7 +587,7 @@ def run_sweep(
                 else base.replace(objective=obj, n_z=k)
             )
             if sc.model == "synergy" and _synergy_path(sc) is None:
-                from ..synergies.basis import MISSING_MATRIX_HELP
+                from ..synergies import MISSING_MATRIX_HELP
 
                 raise SynergyError(MISSING_MATRIX_HELP.rstrip())
             settings = scenario_settings(sc)
