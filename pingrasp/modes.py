@@ -39,7 +39,12 @@ class Choice(str, enum.Enum):
         for m in cls:
             if m.value == key:
                 return m
-        raise ScenarioError(cls._error(name or cls._setting, value))
+        raise ScenarioError(cls._error(name or cls.setting(), value))
+
+    @classmethod
+    def setting(cls) -> str:
+        """The setting's name in messages (``objective``, ``[initial] posture``)."""
+        raise NotImplementedError  # pragma: no cover - every mode names its setting
 
     @classmethod
     def _normalise(cls, value) -> str:
@@ -57,15 +62,16 @@ class Objective(Choice):
     J1_J2 = "j1+j2"
 
     @classmethod
+    def setting(cls) -> str:
+        return "objective"
+
+    @classmethod
     def _normalise(cls, value) -> str:
         return str(value).lower().replace(" ", "")
 
     @property
     def uses_j2(self) -> bool:
         return self is Objective.J1_J2
-
-
-Objective._setting = "objective"
 
 
 class HandModel(Choice):
@@ -75,11 +81,12 @@ class HandModel(Choice):
     FULL = "full"
 
     @classmethod
+    def setting(cls) -> str:
+        return "model"
+
+    @classmethod
     def _error(cls, name: str, value) -> str:
         return f"{name} must be 'synergy' or 'full', got {value!r}"
-
-
-HandModel._setting = "model"
 
 
 class Planes(Choice):
@@ -93,6 +100,10 @@ class Planes(Choice):
     OFF = "off"
     FINAL = "final"
     ALL = "all"
+
+    @classmethod
+    def setting(cls) -> str:
+        return "non_penetration"
 
     @property
     def rank(self) -> int:
@@ -108,9 +119,6 @@ class Planes(Choice):
         return range(first, n_nodes + 1)
 
 
-Planes._setting = "non_penetration"
-
-
 class Posture(Choice):
     """The fingers' start: the synergy mean posture (rest without synergies), or rest."""
 
@@ -118,11 +126,12 @@ class Posture(Choice):
     REST = "rest"
 
     @classmethod
+    def setting(cls) -> str:
+        return "[initial] posture"
+
+    @classmethod
     def _error(cls, name: str, value) -> str:
         return f"{name} must be 'mean' or 'rest', got {value!r}"
-
-
-Posture._setting = "[initial] posture"
 
 
 def whole_number(value, name: str, least: int = 1, most: int | None = None) -> int:
