@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 
 from pingrasp.exceptions import ScenarioError
-from pingrasp.model.objects import Box, Capsule, Cylinder, Sphere, make_object, rotation_from_rpy
+from pingrasp.model.objects import (
+    Box,
+    Capsule,
+    Cylinder,
+    ObjectSpec,
+    Sphere,
+    make_object,
+    rotation_from_rpy,
+)
 
 RNG = np.random.default_rng(7)
 
@@ -165,3 +173,36 @@ def test_make_object_builds_boxes_and_capsules():
     ).coal_shape().halfLength == pytest.approx(0.025)
     with pytest.raises(ScenarioError, match="size_y must be a positive"):
         make_object({"type": "box", "size_y": -1.0})
+
+
+def test_object_spec_is_made_once_and_written_as_given():
+    table = {"type": "cylinder", "radius": 2e-2, "length": 0.1, "rpy": (0, 1.5707963, 0)}
+    spec = ObjectSpec.parse(table)
+    assert isinstance(spec.shape, Cylinder) and spec.shape_type is Cylinder
+    assert spec.shape.radius == 0.02 and spec.shape.rotation[0, 2] == pytest.approx(1.0)
+    # the table as written: key order, rpy (not the rotation made from it), tuples as lists
+    assert list(spec.to_dict()) == ["type", "radius", "length", "rpy"]
+    assert spec.to_dict()["rpy"] == [0, 1.5707963, 0]
+    table["radius"] = 1.0  # the caller's table is copied
+    assert spec.to_dict()["radius"] == 2e-2 and ObjectSpec.parse(spec) is spec
+
+
+def test_object_spec_of_a_shape():
+    sphere = Sphere(position=[0.0, 0.01, 0.0], radius=0.04)
+    spec = ObjectSpec.parse(sphere)
+    assert spec.shape is not sphere and spec.shape.radius == 0.04
+    again = ObjectSpec.parse(spec.to_dict())
+    np.testing.assert_array_equal(again.shape.params(), sphere.params())
+
+
+@pytest.mark.parametrize(
+    "value, message",
+    [
+        ({"type": "cone"}, r"\[object\] type must be one of"),
+        ({"type": "sphere", "radius": 0}, "radius must be a positive number of metres, got 0"),
+        ("sphere", r"\[object\] must be a table"),
+    ],
+)
+def test_bad_object_specs(value, message):
+    with pytest.raises(ScenarioError, match=message):
+        ObjectSpec.parse(value)

@@ -16,6 +16,8 @@ A further shape joins by subclassing :class:`GraspObject` and registering in
 
 from __future__ import annotations
 
+import copy
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -416,6 +418,45 @@ def make_object(spec: dict) -> GraspObject:
     if msg := unknown_names(spec, ["type", "position", "rpy", "rotation", *cls.dim_names]):
         raise ScenarioError(f"[object] {msg} (for a {kind})")
     return cls(**kwargs)
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectSpec:
+    """An object as a scenario names it, made and checked once.
+
+    ``table``: the scenario's ``[object]`` table as written (``type``, ``position``
+    [m], ``rpy`` [rad] or ``rotation``, the dimensions [m]), written back by
+    :meth:`to_dict` so that files and settings hashes stay as they were;
+    ``shape``: the :class:`GraspObject` :func:`make_object` made from it (shared by
+    every solve of the scenario: read it, do not modify it).
+    """
+
+    table: dict
+    shape: GraspObject
+
+    @classmethod
+    def parse(cls, value: ObjectSpec | GraspObject | Mapping) -> ObjectSpec:
+        """The spec of an ``[object]`` table, of a GraspObject (copied), or ``value`` itself."""
+        if isinstance(value, ObjectSpec):
+            return value
+        if isinstance(value, GraspObject):
+            shape = copy.deepcopy(value)
+            return cls(shape.to_dict(), shape)
+        if not isinstance(value, Mapping):
+            raise ScenarioError(
+                f"[object] must be a table (type, position, dimensions), got {value!r}"
+            )
+        table = copy.deepcopy(dict(value))
+        return cls(table, make_object(table))
+
+    @property
+    def shape_type(self) -> type[GraspObject]:
+        """The shape's class (what an NLP is built for: pose and size are its parameters)."""
+        return type(self.shape)
+
+    def to_dict(self) -> dict:
+        """The table as written, its tuples as lists (JSON data)."""
+        return {k: (list(v) if isinstance(v, (list, tuple)) else v) for k, v in self.table.items()}
 
 
 def _vector(value, n: int, where: str) -> np.ndarray:
