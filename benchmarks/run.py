@@ -69,7 +69,8 @@ from peer import SlsqpPeer  # noqa: E402
 
 from pingrasp.model.kinematics import SymbolicKinematics  # noqa: E402
 from pingrasp.nlp.problem import GraspProblem, SolverOptions  # noqa: E402
-from pingrasp.study.scenario import Scenario, Solver  # noqa: E402
+from pingrasp.study.scenario import Scenario  # noqa: E402
+from pingrasp.study.solver import Solver  # noqa: E402
 
 GRASPS = ("tripod", "prismatic")
 OBJECTIVES = ("j1+j2", "j1")

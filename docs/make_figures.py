@@ -13,7 +13,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from pingrasp.study.scenario import Scenario, Solver
+from pingrasp.study.scenario import Scenario
+from pingrasp.study.solver import Solver
 from pingrasp.viz.figures import grasp_figure
 
 HERE = Path(__file__).resolve().parent

@@ -21,7 +21,8 @@ from .model.kinematics import SymbolicKinematics
 from .model.objects import Cylinder, GraspObject, Sphere
 from .nlp.problem import GraspProblem, ReachBounds, SolverOptions
 from .result import GraspResult
-from .study.scenario import Scenario, Solver, solve
+from .study.scenario import Scenario
+from .study.solver import Solver, solve
 from .synergies import SynergyBasis, load_synergies, map_onto_hand
 
 __version__ = "0.1.0"

@@ -38,7 +38,7 @@ def with_santello(monkeypatch, santello_csv):
 @pytest.fixture(scope="session")
 def solver():
     """One Solver for the session, so NLPs are built once per structure."""
-    from pingrasp.study.scenario import Solver
+    from pingrasp.study.solver import Solver
 
     return Solver()
 
@@ -47,7 +47,8 @@ def solver():
 def tripod_grasps():
     """Two real solves of the tripod grasp, shared by the viz and browser tests: n_z = 15 and 5
     (paper Fig. 5) with Santello's matrix, or without it the full model with J1 + J2 and J1."""
-    from pingrasp.study.scenario import Scenario, Solver
+    from pingrasp.study.scenario import Scenario
+    from pingrasp.study.solver import Solver
 
     solver, sc = Solver(), Scenario.load("tripod")
     if SANTELLO.is_file():

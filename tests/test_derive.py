@@ -24,7 +24,8 @@ from pingrasp.study.derive import (
     principal_components,
     write_basis,
 )
-from pingrasp.study.scenario import Scenario, Solver
+from pingrasp.study.scenario import Scenario
+from pingrasp.study.solver import Solver
 from pingrasp.synergies import (
     ENV_VAR,
     SynergyBasis,

@@ -21,7 +21,8 @@ SANTELLO = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "san
 def grasps() -> list[GraspResult]:
     """Real solves: tripod (n_z = 15, or the full model without the Santello matrix)
     and prismatic (n_z = 5, or the full model)."""
-    from pingrasp.study.scenario import Scenario, Solver
+    from pingrasp.study.scenario import Scenario
+    from pingrasp.study.solver import Solver
 
     solver = Solver()
     out = []

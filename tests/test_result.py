@@ -12,7 +12,7 @@ from pingrasp.study.scenario import Scenario
 
 @pytest.fixture(scope="module")
 def result(solver=None):
-    from pingrasp.study.scenario import Solver
+    from pingrasp.study.solver import Solver
 
     return Solver().solve(Scenario.load("tripod").replace(model="full", objective="j1"))
 

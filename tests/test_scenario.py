@@ -1,13 +1,21 @@
 """Scenario files: loading, overrides, validation with clear messages."""
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pingrasp.exceptions import ScenarioError, SynergyError
+from pingrasp.model.hand import resolve_hand_path
+from pingrasp.model.objects import ObjectSpec
+from pingrasp.modes import HandModel, Objective, Planes, Posture
 from pingrasp.nlp.problem import SolverOptions
-from pingrasp.study.scenario import Scenario, Solver, resolve_scenario_path, solve
+from pingrasp.study.scenario import Scenario, resolve_scenario_path, settings_from
+from pingrasp.study.solver import Solver, solve
+from pingrasp.synergies import default_synergy_path
+
+SPHERE = {"type": "sphere", "radius": 0.02, "position": [0, 0, 0]}
 
 
 def test_builtin_scenarios_load():
@@ -74,7 +82,7 @@ radius = {radius}
         ('objective = "j9"', "0.03", "objective must be one of"),
         ('model = "half"', "0.03", "model must be"),
         ("n_z = 2.5", "0.03", "n_z must be a whole number"),
-        ("nodes = 0", "0.03", "nodes must be >= 1"),
+        ("nodes = 0", "0.03", "nodes must be a whole number >= 1, got 0"),
         ("colour = 1", "0.03", "unknown key"),
     ],
 )
@@ -124,7 +132,50 @@ def test_bad_solver_settings(tmp_path, setting, message):
 
 
 def test_solver_settings_are_read():
-    from pingrasp.study.scenario import _dataclass_from
-
-    opts = _dataclass_from(SolverOptions, {"tol": 1, "coarse_start": False}, "[solver]")
+    opts = settings_from(SolverOptions, {"tol": 1, "coarse_start": False}, "[solver]")
     assert opts.tol == 1.0 and isinstance(opts.tol, float) and opts.coarse_start is False
+
+
+def test_settings_are_typed_values():
+    sc = Scenario.load("tripod").replace(objective="J1 + J2")
+    assert sc.objective is Objective.J1_J2 and sc.model is HandModel.SYNERGY
+    assert sc.posture is Posture.MEAN and sc.non_penetration is Planes.OFF
+    assert sc.replace(model="full").model is HandModel.FULL
+    # a scenario made in code is checked as one read from a file
+    made = Scenario(name="x", hand="hand", contacts=["thumb"], object=SPHERE, objective="j1")
+    assert made.objective is Objective.J1 and isinstance(made.object, ObjectSpec)
+    with pytest.raises(ScenarioError, match="non_penetration must be one of"):
+        Scenario(name="x", hand="hand", contacts=["thumb"], object=SPHERE, non_penetration="on")
+    with pytest.raises(ScenarioError, match="n_z must be a whole number >= 1, got 0"):
+        Scenario.load("tripod").replace(n_z=0)
+
+
+def test_the_object_is_made_once():
+    sc = Scenario.load("tripod")
+    assert sc.make_object() is sc.make_object() is sc.object.shape
+    assert sc.replace(nodes=2).object.to_dict() == sc.object.to_dict()
+    moved = sc.replace(object=SPHERE)
+    assert moved.make_object().radius == 0.02 and sc.make_object().radius == 0.03
+    assert moved.to_dict()["object"] == {"type": "sphere", "radius": 0.02, "position": [0, 0, 0]}
+
+
+def test_to_dict_is_json_data_as_before():
+    d = Scenario.load("tripod").to_dict()
+    assert json.loads(json.dumps(d)) == d
+    assert all(type(d[k]) is str for k in ("objective", "model", "posture", "non_penetration"))
+    assert (
+        list(d)
+        == (
+            "name hand contacts object objective model n_z nodes wrist_position wrist_rpy "
+            "posture non_penetration"
+        ).split()
+    )
+
+
+def test_a_hand_given_by_its_spec_names_its_default_basis(monkeypatch):
+    # the scenario's spec belongs to the URDF; a hand given as a spec file is its own spec
+    monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
+    spec = resolve_hand_path("hand").with_suffix(".toml")
+    sc = Scenario.load("tripod").replace(hand=str(spec), spec=str(spec))
+    assert sc.hand_source() == str(spec)
+    assert sc.synergy_source() == default_synergy_path("hand")

@@ -20,7 +20,7 @@ from pingrasp.model.objects import make_object
 from pingrasp.nlp.problem import SolverOptions
 from pingrasp.result import GraspResult
 from pingrasp.study import sweep
-from pingrasp.study.scenario import Solver
+from pingrasp.study.solver import Solver
 
 CSV = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "santello_synergies.csv"
 needs_csv = pytest.mark.skipif(not CSV.is_file(), reason=f"{CSV} (Santello matrix) not here")

@@ -512,7 +512,8 @@ def _scenario_hand(sc):
 
 
 def cmd_solve(args) -> int:
-    from ..study.scenario import Scenario, Solver
+    from ..study.scenario import Scenario
+    from ..study.solver import Solver
     from ..synergies import find_synergies
 
     exports = _exporters(args.html, args.png)

@@ -33,6 +33,7 @@ Units: metres and radians throughout.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import sys
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -40,14 +41,11 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..analysis.verify import verify_grasp
-from ..exceptions import PingraspError, ScenarioError, unknown_names
-from ..model.hand import Hand, resolve_hand_path
-from ..model.objects import GraspObject, make_object, rotation_from_rpy
-from ..nlp.collision import MODES
-from ..nlp.objectives import check_objective
-from ..nlp.problem import GraspProblem, ReachBounds, SolverOptions
-from ..result import GraspResult
+from ..exceptions import PingraspError, ScenarioError, SynergyError, unknown_names
+from ..model.hand import Hand, HandSpec, resolve_hand_path
+from ..model.objects import GraspObject, ObjectSpec, rotation_from_rpy
+from ..modes import HandModel, Objective, Planes, Posture, whole_number
+from ..nlp.problem import ReachBounds, SolverOptions
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -70,26 +68,36 @@ def resolve_scenario_path(name_or_path: str | Path) -> Path:
 
 @dataclass
 class Scenario:
-    """A grasp to compute: everything the NLP and its solve need (SI units)."""
+    """A grasp to compute: everything the NLP and its solve need (SI units).
+
+    Checked at construction (:meth:`validate`): the modes are held as the enums of
+    :mod:`pingrasp.modes` (they compare equal to, and are written as, their strings),
+    ``object`` as an :class:`~pingrasp.model.objects.ObjectSpec` (an ``[object]``
+    table or a GraspObject is accepted and made once), ``n_z`` is None for the full
+    model.
+    """
 
     name: str
     hand: str
     contacts: list[str]
-    object: dict
-    objective: str = "j1+j2"
-    model: str = "synergy"
+    object: ObjectSpec
+    objective: Objective = Objective.J1_J2
+    model: HandModel = HandModel.SYNERGY
     n_z: int | None = 15
     nodes: int = 10
     spec: str | None = None
     synergy_file: str | None = None
     wrist_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
     wrist_rpy: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    posture: str = "mean"
-    non_penetration: str = "final"
+    posture: Posture = Posture.MEAN
+    non_penetration: Planes = Planes.FINAL
     bounds: ReachBounds = field(default_factory=ReachBounds)
     solver: SolverOptions = field(default_factory=SolverOptions)
     description: str = ""
     path: Path | None = None
+
+    def __post_init__(self) -> None:
+        self.validate()
 
     # -- loading ---------------------------------------------------------------------------
     @classmethod
@@ -121,107 +129,110 @@ class Scenario:
         hand = str(s.get("hand", "hand"))
         hand = _relative(hand, base) if hand not in ("hand", "paradigmatic") else hand
         init = dict(data.get("initial", {}))
-        sc = cls(
+        wrist_position = np.asarray(init.pop("wrist_position", [0, 0, 0]), dtype=float)
+        wrist_rpy = np.asarray(init.pop("wrist_rpy", [0, 0, 0]), dtype=float)
+        posture = str(init.pop("posture", "mean"))
+        if init:
+            raise ScenarioError(f"[initial] unknown key(s) {sorted(init)}")
+        return cls(
             name=str(s.get("name", "scenario")),
             description=str(s.get("description", "")),
             hand=hand,
             spec=_relative(s["spec"], base) if "spec" in s else None,
             contacts=list(s.get("contacts", ["thumb", "index", "middle"])),
-            object=dict(data["object"]),
+            object=data["object"],
             objective=str(s.get("objective", "j1+j2")),
             model=str(s.get("model", "synergy")),
             n_z=s.get("n_z", 15),
             nodes=s.get("nodes", 10),
             synergy_file=_relative(s["synergy_file"], base) if "synergy_file" in s else None,
-            wrist_position=np.asarray(init.pop("wrist_position", [0, 0, 0]), dtype=float),
-            wrist_rpy=np.asarray(init.pop("wrist_rpy", [0, 0, 0]), dtype=float),
-            posture=str(init.pop("posture", "mean")),
+            wrist_position=wrist_position,
+            wrist_rpy=wrist_rpy,
+            posture=posture,
             non_penetration=str(s.get("non_penetration", "final")),
-            bounds=_dataclass_from(ReachBounds, data.get("bounds", {}), "[bounds]"),
-            solver=_dataclass_from(SolverOptions, data.get("solver", {}), "[solver]"),
+            bounds=settings_from(ReachBounds, data.get("bounds", {}), "[bounds]"),
+            solver=settings_from(SolverOptions, data.get("solver", {}), "[solver]"),
         )
-        if init:
-            raise ScenarioError(f"[initial] unknown key(s) {sorted(init)}")
-        sc.validate()
-        return sc
 
     def replace(self, **changes) -> Scenario:
-        """A copy with some fields changed (None values are ignored), validated."""
-        new = copy.deepcopy(self)
-        for k, v in changes.items():
-            if v is None:
-                continue
-            if k not in {f.name for f in fields(self)}:
+        """A copy with some fields changed (None values are ignored), validated.
+
+        ``model="full"`` drops n_z; an ``n_z`` switches to the synergy model.
+        """
+        changes = {k: v for k, v in changes.items() if v is not None}
+        names = {f.name for f in fields(self)}
+        for k in changes:
+            if k not in names:
                 raise ScenarioError(f"no scenario setting {k!r}")
-            setattr(new, k, v)
-        if changes.get("model") == "full":
-            new.n_z = None
-        elif changes.get("n_z") is not None:
-            new.model = "synergy"
-        new.validate()
-        return new
+        if changes.get("model") == HandModel.FULL:
+            changes["n_z"] = None
+        elif "n_z" in changes:
+            changes["model"] = HandModel.SYNERGY
+        return dataclasses.replace(copy.deepcopy(self), **changes)
 
     def validate(self) -> None:
-        self.objective = check_objective(self.objective)
-        if self.model not in ("synergy", "full"):
-            raise ScenarioError(f"model must be 'synergy' or 'full', got {self.model!r}")
-        if self.model == "full":
-            self.n_z = None
-        elif isinstance(self.n_z, bool) or not isinstance(self.n_z, (int, np.integer)):
-            raise ScenarioError(f"n_z must be a whole number of synergies, got {self.n_z!r}")
-        if isinstance(self.nodes, bool) or not isinstance(self.nodes, (int, np.integer)):
-            raise ScenarioError(f"nodes must be a whole number >= 1, got {self.nodes!r}")
-        if self.nodes < 1:
-            raise ScenarioError(f"nodes must be >= 1, got {self.nodes}")
-        if self.non_penetration not in MODES:
-            raise ScenarioError(
-                f"non_penetration must be one of {list(MODES)}, got {self.non_penetration!r}"
-            )
-        if self.posture not in ("mean", "rest"):
-            raise ScenarioError(f"[initial] posture must be 'mean' or 'rest', got {self.posture!r}")
+        """Check every setting, holding each as its typed value; ScenarioError naming it."""
+        self.objective = Objective.parse(self.objective)
+        self.model = HandModel.parse(self.model)
+        self.n_z = None if self.model is HandModel.FULL else whole_number(self.n_z, "n_z")
+        self.nodes = whole_number(self.nodes, "nodes")
+        self.non_penetration = Planes.parse(self.non_penetration)
+        self.posture = Posture.parse(self.posture)
         for name in ("wrist_position", "wrist_rpy"):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (3,) or not np.all(np.isfinite(v)):
                 raise ScenarioError(f"[initial] {name} must be 3 finite numbers, got {v.tolist()}")
-        make_object(self.object)  # validates type, dimensions and pose
+        self.object = ObjectSpec.parse(self.object)
 
     # -- what it builds ------------------------------------------------------------------------
     def make_object(self) -> GraspObject:
-        return make_object(self.object)
+        """The object, made once when the scenario was checked (shared: do not modify it)."""
+        return self.object.shape
 
     def load_hand(self) -> Hand:
         return Hand(resolve_hand_path(self.hand), self.spec)
 
-    def hand_source(self):
-        """What names the scenario's hand for its default basis: its spec, else the hand."""
-        from ..model.hand import HandSpec
+    def hand_source(self) -> HandSpec | str:
+        """What names the scenario's hand for its default basis, as :class:`Hand` reads it.
 
-        return HandSpec.load(self.spec) if self.spec else self.hand
+        A hand given by its spec file is that spec; otherwise the scenario's ``spec``
+        when it has one, else the hand (whose spec lies beside its URDF).
+        """
+        if self.spec and resolve_hand_path(self.hand).suffix != ".toml":
+            return HandSpec.load(self.spec)
+        return self.hand
 
-    def synergy_source(self) -> Path | None:
+    def synergy_source(self, hand: Hand | None = None) -> Path | None:
         """The synergy file this scenario reads: its ``synergy_file``, else $PINGRASP_SYNERGIES,
         else its hand's default basis; None for the full model or when there is none.
 
-        The one resolution every entry point uses (:func:`solve`, the sweep, derive, the
-        command line): :func:`pingrasp.synergies.find_synergies` with the hand.
+        The one resolution every entry point uses (:func:`pingrasp.solve`, the sweep,
+        derive, the command line): :func:`pingrasp.synergies.find_synergies` with the
+        hand.  ``hand``: the scenario's hand when it is loaded already (its spec is
+        not read again); by default :meth:`hand_source`.
         """
         from ..synergies import find_synergies
 
-        if self.model == "full":
+        if self.model is HandModel.FULL:
             return None
-        return find_synergies(None, self.synergy_file, hand=self.hand_source())
+        source = self.hand_source() if hand is None else hand
+        return find_synergies(None, self.synergy_file, hand=source)
 
     def load_synergies(self, hand: Hand):
-        """The synergy matrix mapped onto the hand, or None for the full model."""
-        from ..synergies import load_synergies, map_onto_hand
+        """The synergy matrix of :meth:`synergy_source` mapped onto the hand; None for the
+        full model; SynergyError (saying where a matrix comes from) when there is none."""
+        from ..synergies import MISSING_MATRIX_HELP, map_onto_hand, read_synergies
 
-        if self.model == "full":
+        if self.model is HandModel.FULL:
             return None
-        return map_onto_hand(load_synergies(scenario_value=self.synergy_file, hand=hand), hand)
+        source = self.synergy_source(hand)
+        if source is None:
+            raise SynergyError(MISSING_MATRIX_HELP.rstrip())
+        return map_onto_hand(read_synergies(source), hand)
 
     def initial_configuration(self, hand: Hand, synergies=None) -> np.ndarray:
         """q_0: the wrist placed as the scenario says, fingers in the mean (or rest) posture."""
-        if self.posture == "mean" and synergies is not None:
+        if self.posture is Posture.MEAN and synergies is not None:
             joints = np.asarray(synergies.mean, dtype=float)
         else:
             joints = hand.rest_posture()
@@ -229,102 +240,21 @@ class Scenario:
         return hand.configuration(joints, wrist)
 
     def to_dict(self) -> dict:
+        """The settings as JSON data (plain strings for the modes); the sweep hashes it."""
         return {
             "name": self.name,
             "hand": self.hand,
             "contacts": self.contacts,
-            "object": {
-                k: (list(v) if isinstance(v, (list, tuple)) else v) for k, v in self.object.items()
-            },
-            "objective": self.objective,
-            "model": self.model,
+            "object": self.object.to_dict(),
+            "objective": self.objective.value,
+            "model": self.model.value,
             "n_z": self.n_z,
             "nodes": self.nodes,
             "wrist_position": np.asarray(self.wrist_position).tolist(),
             "wrist_rpy": np.asarray(self.wrist_rpy).tolist(),
-            "posture": self.posture,
-            "non_penetration": self.non_penetration,
+            "posture": self.posture.value,
+            "non_penetration": self.non_penetration.value,
         }
-
-
-class Solver:
-    """Solves scenarios, reusing one NLP per structure (hand, object, contacts, n_z, N, objective).
-
-    Hands and synergy matrices are loaded once per source as well.  This is what
-    the command line, the sweep and the examples use.
-    """
-
-    def __init__(self):
-        self._hands: dict = {}
-        self._synergies: dict = {}
-        self._problems: dict = {}
-
-    def hand(self, sc: Scenario) -> Hand:
-        key = (str(sc.hand), str(sc.spec))
-        if key not in self._hands:
-            self._hands[key] = sc.load_hand()
-        return self._hands[key]
-
-    @staticmethod
-    def _synergy_source(sc: Scenario, hand: Hand) -> str:
-        """The file a synergy scenario will read, resolved now (the environment may change)."""
-        from ..synergies import find_synergies
-
-        if sc.model == "full":
-            return ""
-        try:
-            return str(find_synergies(None, sc.synergy_file, hand=hand))
-        except PingraspError:
-            return str(sc.synergy_file)  # load_synergies raises the clear error below
-
-    def synergies(self, sc: Scenario, hand: Hand):
-        if sc.model == "full":
-            return None
-        key = (str(sc.hand), str(sc.spec), self._synergy_source(sc, hand))
-        if key not in self._synergies:
-            self._synergies[key] = sc.load_synergies(hand)
-        return self._synergies[key]
-
-    def problem(self, sc: Scenario) -> GraspProblem:
-        """The NLP of the scenario's structure, built on first use.
-
-        n_z, the objective and whether the planes are on are solve-time choices,
-        so one NLP serves a whole synergy sweep of a grasp.
-        """
-        hand = self.hand(sc)
-        syn = self.synergies(sc, hand)
-        obj = sc.make_object()
-        key = (str(sc.hand), str(sc.spec), self._synergy_source(sc, hand), type(obj),
-               tuple(sc.contacts), sc.model, sc.nodes, sc.non_penetration, repr(sc.bounds),
-               repr(sc.solver))  # fmt: skip
-        if key not in self._problems:
-            self._problems[key] = GraspProblem(
-                hand, type(obj), sc.contacts, synergies=syn, n_z=sc.n_z, nodes=sc.nodes,
-                objective=sc.objective, bounds=sc.bounds, options=sc.solver,
-                non_penetration=sc.non_penetration,
-            )  # fmt: skip
-        return self._problems[key]
-
-    def solve(self, sc: Scenario, x0: np.ndarray | None = None) -> GraspResult:
-        """Solve one scenario and check the answer with coal."""
-        prob = self.problem(sc)
-        hand = prob.hand
-        obj = sc.make_object()
-        q0 = sc.initial_configuration(hand, prob.synergies)
-        result = prob.solve(
-            obj, q0, x0=x0, n_z=sc.n_z, objective=sc.objective, non_penetration=sc.non_penetration
-        )
-        result.verification = verify_grasp(hand, result.q_final, obj, prob.contact_links)
-        result.info["scenario"] = sc.to_dict()
-        return result
-
-
-def solve(scenario: str | Path | Scenario, **overrides) -> GraspResult:
-    """One grasp: ``solve("tripod", n_z=5)``; see :class:`Scenario` for the settings."""
-    sc = scenario if isinstance(scenario, Scenario) else Scenario.load(scenario)
-    if overrides:
-        sc = sc.replace(**overrides)
-    return Solver().solve(sc)
 
 
 def _relative(value: str, base: Path) -> str:
@@ -332,7 +262,9 @@ def _relative(value: str, base: Path) -> str:
     return str(p if p.is_absolute() else (base / p))
 
 
-def _dataclass_from(cls, values: dict, where: str):
+def settings_from(cls, values: dict, where: str):
+    """An instance of the settings dataclass ``cls`` (ReachBounds, SolverOptions) from a table,
+    each value checked against the type of its default; ScenarioError naming ``where``."""
     if msg := unknown_names(values, {f.name for f in fields(cls)}):
         raise ScenarioError(f"{where} {msg}")
     try:
@@ -357,4 +289,4 @@ def _dataclass_from(cls, values: dict, where: str):
     return obj
 
 
-__all__ = ["Scenario", "Solver", "solve", "resolve_scenario_path", "PingraspError"]
+__all__ = ["Scenario", "resolve_scenario_path", "settings_from", "PingraspError"]

@@ -96,7 +96,8 @@ from ..exceptions import SynergyError
 from ..nlp.problem import J1_TOL, J2_TOL
 from ..result import atomic_write_text
 from .provenance import code_digest, cpu_model, file_digest, now, versions
-from .scenario import Scenario, Solver
+from .scenario import Scenario
+from .solver import Solver
 
 ROW_FORMAT = "pingrasp-sweep-row/2"  # /2: rows carry the grasp analysis
 OBJECTIVES = ("j1+j2", "j1")
