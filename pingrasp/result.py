@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import warnings
 import zipfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -28,14 +29,20 @@ ARRAY_FIELDS = (
 )
 
 
-@dataclass
+@dataclass(frozen=True)
 class GraspResult:
     """One solve. SI units: J1 [m^2], J2 [-], times [s], points [m], angles [rad].
 
     ``status`` is IPOPT's return status; ``converged`` is pingrasp's own verdict
     (J1 <= 1e-12 m^2, for J1 + J2 also |J2| <= 1e-10, and every constraint held to
     1e-8), independent of IPOPT's.
-    ``verification`` holds coal's independent distances (see :mod:`pingrasp.verify`).
+    ``verification`` holds coal's independent distances (see
+    :mod:`pingrasp.analysis.verify`), ``quality`` the grasp analysis
+    (:mod:`pingrasp.analysis.quality`), ``info`` how the solve ran (and, from a
+    :class:`~pingrasp.study.solver.Solver`, the scenario's settings).
+
+    Complete at construction and immutable: a step that adds to a result makes a
+    new one, ``dataclasses.replace(result, verification=...)``.
     """
 
     hand: str
@@ -153,6 +160,29 @@ class GraspResult:
         if missing:
             raise PingraspError(f"{jpath}: not a result file, missing {sorted(missing)}")
         return cls(**{k: v for k, v in data.items() if k in names})
+
+
+# Transitional: code outside this module that still assigns these fields after
+# construction (the sweep's ``result.quality = ...``, two tests' ``r.urdf = ...``)
+# keeps working, with a DeprecationWarning, until it uses dataclasses.replace; then
+# this goes and every field is frozen.
+STILL_ASSIGNED = frozenset({"quality", "urdf"})
+_frozen_setattr = GraspResult.__setattr__
+
+
+def _deprecated_setattr(self, name: str, value) -> None:
+    if name not in STILL_ASSIGNED:
+        _frozen_setattr(self, name, value)  # raises FrozenInstanceError
+    warnings.warn(
+        f"GraspResult is immutable: assigning {name!r} is deprecated, make a new result "
+        f"with dataclasses.replace(result, {name}=...)",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    object.__setattr__(self, name, value)
+
+
+GraspResult.__setattr__ = _deprecated_setattr
 
 
 def _jsonable(o):

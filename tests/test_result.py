@@ -11,7 +11,7 @@ from pingrasp.study.scenario import Scenario
 
 
 @pytest.fixture(scope="module")
-def result(solver=None):
+def result():
     from pingrasp.study.solver import Solver
 
     return Solver().solve(Scenario.load("tripod").replace(model="full", objective="j1"))
@@ -57,3 +57,37 @@ def test_missing_or_bad_files_are_clear(tmp_path, result):
     (tmp_path / "r.npz").write_bytes(b"not a zip archive")
     with pytest.raises(PingraspError, match="not a NumPy .npz archive"):
         GraspResult.load(tmp_path / "r")
+
+
+def test_a_result_is_immutable(result):
+    import dataclasses
+
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.J1 = 0.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.verification = {}
+    more = dataclasses.replace(result, quality={"force_closure": False})
+    assert more.quality == {"force_closure": False} and result.quality == {}
+    assert more.J1 == result.J1 and more.trajectory is result.trajectory
+
+
+def test_the_saved_files_hold_every_field(tmp_path, result):
+    import dataclasses
+
+    jpath, _ = result.save(tmp_path / "r")
+    data = json.loads(jpath.read_text())
+    in_json = {f.name for f in dataclasses.fields(GraspResult)} - {
+        "x", "trajectory", "joint_increments", "wrist_increments"
+    }  # fmt: skip
+    assert set(data) == in_json
+    back = GraspResult.load(tmp_path / "r")
+    assert back.save(tmp_path / "again")[0].read_text() == jpath.read_text()
+
+
+def test_the_fields_still_assigned_elsewhere_warn(result):
+    import copy
+
+    r = copy.copy(result)
+    with pytest.warns(DeprecationWarning, match=r"dataclasses.replace\(result, quality=...\)"):
+        r.quality = {"force_closure": True}
+    assert r.quality == {"force_closure": True} and result.quality == {}
