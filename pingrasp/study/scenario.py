@@ -46,6 +46,13 @@ from ..model.hand import Hand, HandSpec, resolve_hand_path
 from ..model.objects import GraspObject, ObjectSpec, rotation_from_rpy
 from ..modes import HandModel, Objective, Planes, Posture, whole_number
 from ..nlp.problem import ReachBounds, SolverOptions
+from ..synergies import (
+    MISSING_MATRIX_HELP,
+    MappedSynergies,
+    find_synergies,
+    map_onto_hand,
+    read_synergies,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -211,18 +218,14 @@ class Scenario:
         hand.  ``hand``: the scenario's hand when it is loaded already (its spec is
         not read again); by default :meth:`hand_source`.
         """
-        from ..synergies import find_synergies
-
         if self.model is HandModel.FULL:
             return None
         source = self.hand_source() if hand is None else hand
         return find_synergies(None, self.synergy_file, hand=source)
 
-    def load_synergies(self, hand: Hand):
+    def load_synergies(self, hand: Hand) -> MappedSynergies | None:
         """The synergy matrix of :meth:`synergy_source` mapped onto the hand; None for the
         full model; SynergyError (saying where a matrix comes from) when there is none."""
-        from ..synergies import MISSING_MATRIX_HELP, map_onto_hand, read_synergies
-
         if self.model is HandModel.FULL:
             return None
         source = self.synergy_source(hand)
