@@ -69,7 +69,8 @@ from peer import SlsqpPeer  # noqa: E402
 
 from pingrasp.model.kinematics import SymbolicKinematics  # noqa: E402
 from pingrasp.nlp.problem import GraspProblem, SolverOptions  # noqa: E402
-from pingrasp.study.scenario import Scenario, Solver  # noqa: E402
+from pingrasp.study.scenario import Scenario  # noqa: E402
+from pingrasp.study.solver import Solver  # noqa: E402
 
 GRASPS = ("tripod", "prismatic")
 OBJECTIVES = ("j1+j2", "j1")
@@ -747,12 +748,12 @@ class SweepProbes:
         self._undo.append((module, name, original))
 
     def __enter__(self) -> SweepProbes:
-        import pingrasp.study.scenario
+        import pingrasp.study.solver
         import pingrasp.study.sweep
 
         self._wrap(pingrasp.study.sweep, "analyse_result", "analysis",
                    **({"compute_linf": True} if self.linf else {}))  # fmt: skip
-        self._wrap(pingrasp.study.scenario, "verify_grasp", "verification")
+        self._wrap(pingrasp.study.solver, "verify_grasp", "verification")
         return self
 
     def __exit__(self, *exc) -> None:

@@ -21,8 +21,9 @@ from .model.kinematics import SymbolicKinematics
 from .model.objects import Cylinder, GraspObject, Sphere
 from .nlp.problem import GraspProblem, ReachBounds, SolverOptions
 from .result import GraspResult
-from .study.scenario import Scenario, Solver, solve
-from .synergies.basis import SynergyBasis, load_synergies, map_onto_hand
+from .study.scenario import Scenario
+from .study.solver import Solver, solve
+from .synergies import SynergyBasis, load_synergies, map_onto_hand
 
 __version__ = "0.1.0"
 

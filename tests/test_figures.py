@@ -21,7 +21,8 @@ SANTELLO = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "san
 def grasps() -> list[GraspResult]:
     """Real solves: tripod (n_z = 15, or the full model without the Santello matrix)
     and prismatic (n_z = 5, or the full model)."""
-    from pingrasp.study.scenario import Scenario, Solver
+    from pingrasp.study.scenario import Scenario
+    from pingrasp.study.solver import Solver
 
     solver = Solver()
     out = []
@@ -109,10 +110,9 @@ def test_bad_input(grasps, tmp_path):
         figures.grasp_figure(grasps[0], tmp_path / "x.png", views=[("front", "high")])
     with pytest.raises(PingraspError, match="views"):
         figures.grasp_figure(grasps[0], tmp_path / "x.png", views=[])
-    import copy
+    import dataclasses
 
-    r = copy.copy(grasps[0])
-    r.urdf = str(tmp_path / "nowhere.urdf")
+    r = dataclasses.replace(grasps[0], urdf=str(tmp_path / "nowhere.urdf"))
     with pytest.raises(HandFileError, match="nowhere.urdf"):
         figures.grasp_figure(r, tmp_path / "x.png")
     assert not (tmp_path / "x.png").exists()

@@ -196,10 +196,9 @@ def test_not_a_result_is_an_error(grasps, tmp_path):
 
 
 def test_missing_urdf_is_a_hand_file_error(grasps, tmp_path):
-    import copy
+    import dataclasses
 
-    r = copy.copy(grasps[0])
-    r.urdf = str(tmp_path / "gone" / "hand.urdf")
+    r = dataclasses.replace(grasps[0], urdf=str(tmp_path / "gone" / "hand.urdf"))
     with pytest.raises(HandFileError, match="gone/hand.urdf.*hand="):
         viz.export_html(r, tmp_path / "x.html")
     # a hand given explicitly is used instead of the result's URDF

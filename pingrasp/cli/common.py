@@ -51,7 +51,7 @@ def synergy_path(value: str | None) -> Path | None:
     """An explicit --synergy-file, checked now so the error names the option."""
     if value is None:
         return None
-    from ..synergies.basis import find_synergies
+    from ..synergies import find_synergies
 
     try:
         return find_synergies(value)
@@ -61,7 +61,7 @@ def synergy_path(value: str | None) -> Path | None:
 
 def missing_matrix(*hints: str) -> UserError:
     """The library's "no synergy matrix" error (where Santello's comes from), with ``hints``."""
-    from ..synergies.basis import load_synergies
+    from ..synergies import load_synergies
 
     try:
         load_synergies()

@@ -35,7 +35,7 @@ def scenario_of(args):
 
 
 def run(args) -> int:
-    from ..study.scenario import Solver
+    from ..study.solver import Solver
 
     exports = exporters(args.html, args.png)
     sc = scenario_of(args)

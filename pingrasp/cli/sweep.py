@@ -24,7 +24,7 @@ def sweep_synergy_file(scenarios: list, n_z: int, given: Path | None) -> Path | 
     """The synergy file to give the sweep: --synergy-file, else the grasps' hands' default
     basis when no grasp names a file (and none is in $PINGRASP_SYNERGIES), else None (the
     sweep finds the scenarios' and the environment's matrices itself)."""
-    from ..synergies.basis import find_synergies
+    from ..synergies import find_synergies
 
     if given is not None:
         return given

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..exceptions import ContactGeometryError, HandFileError, PingraspError, SpecError, listing
-from ..synergies.basis import (
+from ..synergies import (
     default_synergy_path,
     find_synergies,
     is_hand_basis,

@@ -96,7 +96,8 @@ from ..exceptions import SynergyError
 from ..nlp.problem import J1_TOL, J2_TOL
 from ..result import atomic_write_text
 from .provenance import code_digest, cpu_model, file_digest, now, versions
-from .scenario import Scenario, Solver
+from .scenario import Scenario
+from .solver import Solver
 
 ROW_FORMAT = "pingrasp-sweep-row/2"  # /2: rows carry the grasp analysis
 OBJECTIVES = ("j1+j2", "j1")
@@ -292,7 +293,7 @@ def row_stem(grasp: str, model: str, n_z: int | None, objective: str) -> str:
 
 
 def _synergy_path(sc: Scenario) -> Path | None:
-    from ..synergies.basis import find_synergies
+    from ..synergies import find_synergies
 
     return find_synergies(None, sc.synergy_file)
 
@@ -587,7 +588,7 @@ def run_sweep(
                 else base.replace(objective=obj, n_z=k)
             )
             if sc.model == "synergy" and _synergy_path(sc) is None:
-                from ..synergies.basis import MISSING_MATRIX_HELP
+                from ..synergies import MISSING_MATRIX_HELP
 
                 raise SynergyError(MISSING_MATRIX_HELP.rstrip())
             settings = scenario_settings(sc)
