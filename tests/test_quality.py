@@ -459,7 +459,7 @@ P3, N3 = TRIPOD
         ({"char_length": [0.03]}, "char_length must be a scalar"),
         ({"mu": -0.1}, "mu must be >= 0"),
         ({"mu": np.nan}, "mu contains NaN or inf"),
-        ({"m": 2}, "m must be >= 3"),
+        ({"m": 2}, "m must be in 3 \\.\\.\\. 128"),
         ({"m": 4.0}, "m must be an integer"),
         ({"m": True}, "m must be an integer"),
     ],
@@ -476,7 +476,7 @@ def test_bad_input_other_functions():
         friction_cone_edges([0.0, 0.0, 0.0], 0.5)
     with pytest.raises(ValueError, match="mu must be >= 0"):
         friction_cone_edges([0.0, 0.0, 1.0], -1.0)
-    with pytest.raises(ValueError, match="m must be >= 3"):
+    with pytest.raises(ValueError, match="m must be in 3 \\.\\.\\. 128"):
         friction_cone_edges([0.0, 0.0, 1.0], 0.5, m=1)
     with pytest.raises(ValueError, match="frame must be"):
         grasp_matrix(P3, N3, CENTER, RADIUS, frame="body")
@@ -484,3 +484,64 @@ def test_bad_input_other_functions():
         grasp_matrix(P3, N3, CENTER, 0.0)
     with pytest.raises(ValueError, match="same shape"):
         contact_wrenches(P3, N3[:1], CENTER, RADIUS)
+
+
+# -- robustness: a failed hull is never "no force closure" ------------------------------------
+
+
+def test_origin_interior_margin_is_positive_inside_and_not_outside():
+    from pingrasp.analysis.quality import origin_interior_margin
+
+    X = np.vstack((np.eye(6), -np.eye(6)))
+    assert origin_interior_margin(X) == pytest.approx(1 / 12)  # equal weights, 12 points
+    assert origin_interior_margin(X + np.array([2.0, 0, 0, 0, 0, 0])) < 0  # infeasible
+
+
+def test_a_hull_that_fails_exactly_is_retried_joggled(monkeypatch):
+    import pingrasp.analysis.quality as Q
+
+    expected = tripod_quality(0.5)
+    real = Q.ConvexHull
+    calls = []
+
+    def exact_fails(X, qhull_options=None):
+        calls.append(qhull_options)
+        if qhull_options is None:
+            raise Q.QhullError("QH6271 qhull topology error (qh_check_dupridge)")
+        return real(X, qhull_options=qhull_options)
+
+    monkeypatch.setattr(Q, "ConvexHull", exact_fails)
+    p, n = TRIPOD
+    q = analyse_grasp(p, n, CENTER, RADIUS, mu=0.5, m=8, compute_linf=False)
+    assert "QJ" in calls
+    assert q.force_closure and q.epsilon_l1 == pytest.approx(expected.epsilon_l1, rel=1e-6)
+
+
+def test_a_hull_that_fails_joggled_too_is_an_error_not_a_no(monkeypatch):
+    import pingrasp.analysis.quality as Q
+
+    def always_fails(X, qhull_options=None):
+        raise Q.QhullError("QH6271 qhull topology error")
+
+    monkeypatch.setattr(Q, "ConvexHull", always_fails)
+    p, n = TRIPOD
+    with pytest.raises(Q.AnalysisError, match="no answer on force closure"):
+        analyse_grasp(p, n, CENTER, RADIUS, mu=0.5, m=8)
+
+
+def test_a_hull_verdict_the_lp_contradicts_is_an_error(monkeypatch):
+    import pingrasp.analysis.quality as Q
+
+    monkeypatch.setattr(Q, "origin_interior_margin", lambda X: -1.0)
+    p, n = TRIPOD
+    with pytest.raises(Q.AnalysisError, match="linear-programming test"):
+        analyse_grasp(p, n, CENTER, RADIUS, mu=0.5, m=8)
+
+
+def test_too_many_cone_edges_is_a_clear_error():
+    from pingrasp.analysis.quality import MAX_EDGES
+
+    p, n = TRIPOD
+    assert analyse_grasp(p, n, CENTER, RADIUS, mu=0.5, m=MAX_EDGES, compute_linf=False)
+    with pytest.raises(ValueError, match=f"m must be in 3 ... {MAX_EDGES}, got 200"):
+        analyse_grasp(p, n, CENTER, RADIUS, mu=0.5, m=200)

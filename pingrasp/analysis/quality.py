@@ -63,10 +63,15 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, QhullError
 
+from ..exceptions import PingraspError
+
 __all__ = [
+    "MAX_EDGES",
     "MAX_MINKOWSKI_POINTS",
+    "AnalysisError",
     "GraspQuality",
     "analyse_grasp",
     "contact_wrenches",
@@ -77,6 +82,10 @@ __all__ = [
 
 #: Largest number of points the naive L-infinity Minkowski sum may have.
 MAX_MINKOWSKI_POINTS = 200_000
+#: Most friction-cone edges: beyond 128 the linearised cone is within 1 - cos(pi / 128)
+#: = 0.03 % of the circular one, while the 6-D hull of the edges' wrenches grows to
+#: minutes (3 contacts: 128 edges ~10 s, 256 edges several minutes on one core).
+MAX_EDGES = 128
 
 # A normal shorter than this is treated as zero (input error).
 _ZERO_NORMAL = 1e-12
@@ -165,8 +174,11 @@ def _mu(mu: float) -> float:
 def _n_edges(m: int) -> int:
     if isinstance(m, (bool, np.bool_)) or not isinstance(m, (int, np.integer)):
         raise ValueError(f"number of cone edges m must be an integer, got {m!r}")
-    if m < 3:
-        raise ValueError(f"number of cone edges m must be >= 3, got {m}")
+    if not 3 <= m <= MAX_EDGES:
+        raise ValueError(
+            f"number of cone edges m must be in 3 ... {MAX_EDGES}, got {m} (beyond "
+            f"{MAX_EDGES} the linearised cone is within 0.03 % of the circular one)"
+        )
     return int(m)
 
 
@@ -334,10 +346,62 @@ def contact_wrenches(
 # ---------------------------------------------------------------------------
 # wrench-space hulls
 # ---------------------------------------------------------------------------
+class AnalysisError(PingraspError, ValueError):
+    """The grasp analysis could not answer (a wrench hull that qhull cannot build, or a
+    hull whose verdict on force closure the linear-programming test contradicts)."""
+
+
 class _HullMetrics(NamedTuple):
     signed_epsilon: float  # min over facets of the origin-to-facet-plane distance
     volume: float  # hull volume (0 if the points do not span the space)
     origin_inside: bool  # origin strictly inside (with tolerance)
+
+
+def _hull(X: FloatArray) -> ConvexHull:
+    """qhull's hull of X; joggled input ('QJ') where the exact one fails on round-off.
+
+    Many cone edges put many wrenches on one ellipse, whose near-coplanar facets can
+    stop qhull (e.g. QH6271, a duplicated ridge).  Joggling moves the points by
+    about 1e-11 of their size, far below any quality this module reports.
+    """
+    try:
+        return ConvexHull(X)
+    except QhullError as exact:
+        try:
+            return ConvexHull(X, qhull_options="QJ")
+        except QhullError as joggled:
+            raise AnalysisError(
+                f"the convex hull of {len(X)} wrenches failed, exact ({_first_line(exact)}) "
+                f"and joggled ({_first_line(joggled)}): no answer on force closure"
+            ) from None
+
+
+def _first_line(exc: Exception) -> str:
+    return str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+
+
+def origin_interior_margin(points: ArrayLike) -> float:
+    """max t such that sum_i l_i w_i = 0, sum_i l_i = 1, l_i >= t (a linear program).
+
+    The origin lies in the interior of conv(points) iff the points span R^d and this
+    margin is positive: then every point takes part with a positive weight in some
+    convex combination equal to 0.  Independent of qhull: the cross-check of force
+    closure.
+    """
+    X = np.asarray(points, dtype=float)
+    n = X.shape[0]
+    # unknowns [l_1 ... l_n, t]; maximise t
+    c = np.zeros(n + 1)
+    c[-1] = -1.0
+    A_eq = np.zeros((X.shape[1] + 1, n + 1))
+    A_eq[:-1, :n] = X.T
+    A_eq[-1, :n] = 1.0
+    b_eq = np.zeros(X.shape[1] + 1)
+    b_eq[-1] = 1.0
+    A_ub = np.hstack([-np.eye(n), np.ones((n, 1))])  # t - l_i <= 0
+    res = linprog(c, A_ub=A_ub, b_ub=np.zeros(n), A_eq=A_eq, b_eq=b_eq,
+                  bounds=[(0, None)] * n + [(None, None)], method="highs")  # fmt: skip
+    return float(res.x[-1]) if res.status == 0 else -math.inf
 
 
 def _hull_metrics(points: ArrayLike) -> _HullMetrics:
@@ -348,8 +412,9 @@ def _hull_metrics(points: ArrayLike) -> _HullMetrics:
     signed distance of the origin to facet ``k`` is ``-b_k`` and the signed
     epsilon is ``min_k(-b_k)``: the in-ball radius at the origin if it is
     positive, negative if the origin is outside.  Points whose affine hull
-    is lower-dimensional (SVD rank test, qhull errors as a fallback) give
-    ``(0.0, 0.0, False)``.
+    is lower-dimensional (SVD rank test) give ``(0.0, 0.0, False)``; a hull
+    qhull cannot build even joggled is an :class:`AnalysisError`, never "no
+    force closure".
     """
     X = np.asarray(points, dtype=float)
     n_pts, dim = X.shape
@@ -359,13 +424,28 @@ def _hull_metrics(points: ArrayLike) -> _HullMetrics:
     s = np.linalg.svd(X - X.mean(axis=0), compute_uv=False)
     if s[0] == 0.0 or s[-1] <= _RANK_RTOL * s[0]:
         return degenerate
-    try:
-        hull = ConvexHull(X)
-    except QhullError:
-        return degenerate
+    hull = _hull(X)
     signed = float(np.min(-hull.equations[:, -1]))
     scale = float(np.max(np.linalg.norm(X, axis=1)))
     return _HullMetrics(signed, float(hull.volume), signed > _INTERIOR_RTOL * scale)
+
+
+def _checked_closure(points: FloatArray, hull: _HullMetrics) -> None:
+    """Raise AnalysisError where the hull's verdict on force closure and the LP's differ.
+
+    Near the boundary (|margin| below the round-off scale) the two may disagree
+    honestly; elsewhere a disagreement is a failed hull.
+    """
+    if hull.volume == 0.0 and not hull.origin_inside:
+        return  # rank-deficient: no interior, which the LP cannot see either way
+    margin = origin_interior_margin(points)
+    scale = 1e-9
+    if hull.origin_inside and margin < -scale or not hull.origin_inside and margin > scale:
+        raise AnalysisError(
+            f"the wrench hull says force closure {'yes' if hull.origin_inside else 'no'} "
+            f"(signed epsilon {hull.signed_epsilon:.3g}) but the linear-programming test "
+            f"says {'no' if margin <= 0 else 'yes'} (margin {margin:.3g}): no answer"
+        )
 
 
 def _minkowski_with_zero(sets: FloatArray) -> FloatArray:
@@ -483,9 +563,14 @@ def analyse_grasp(
 
     Raises
     ------
+    AnalysisError
+        Where qhull cannot build a wrench hull, even with joggled input, or its
+        verdict on force closure contradicts the linear-programming test
+        (:func:`origin_interior_margin`): no answer, never a silent "no".
     ValueError
         On invalid input (shapes, NaN/inf, zero normal, ``mu < 0``,
-        ``m < 3``, ``char_length <= 0``) or if the L-infinity Minkowski sum
+        ``m`` outside 3 ... :data:`MAX_EDGES`, ``char_length <= 0``) or if the
+        L-infinity Minkowski sum
         would have more than :data:`MAX_MINKOWSKI_POINTS` points
         (``(k + 1)^nc`` with ``k = m``, or ``k = 1`` if ``mu == 0``).
     """
@@ -497,6 +582,7 @@ def analyse_grasp(
     if compute_linf not in (True, False, "if_closure"):
         raise ValueError(f"compute_linf must be True, False or 'if_closure', got {compute_linf!r}")
     l1 = _hull_metrics(sets.reshape(-1, 6))
+    _checked_closure(sets.reshape(-1, 6), l1)
     skip_open = compute_linf == "if_closure" and not l1.origin_inside
     compute_linf = bool(compute_linf) and not skip_open
     if compute_linf and n_sum > MAX_MINKOWSKI_POINTS:
