@@ -52,7 +52,7 @@ from pingrasp.cli.main import main as pingrasp_main  # noqa: E402
 from pingrasp.model.hand import Hand  # noqa: E402
 from pingrasp.nlp.problem import J1_TOL, J2_TOL  # noqa: E402
 from pingrasp.result import atomic_write_text  # noqa: E402
-from pingrasp.study.sweep import read_row, run_sweep  # noqa: E402
+from pingrasp.study.sweep import SweepRow, read_row, run_sweep  # noqa: E402
 from pingrasp.synergies.basis import map_onto_hand, read_synergies  # noqa: E402
 
 OUT = DOCS / "synergies"
@@ -135,9 +135,9 @@ def hand_numbers(name: str, santello) -> dict:
     }
 
 
-def sweep_rows(args, santello: Path) -> dict[str, dict[str, dict]]:
+def sweep_rows(args, santello: Path) -> dict[str, dict[str, SweepRow]]:
     """Rows by basis ('derived', 'santello') and row key."""
-    out: dict[str, dict[str, dict]] = {}
+    out: dict[str, dict[str, SweepRow]] = {}
     common = dict(grasps=("prismatic", "tripod"), jobs=args.jobs, save_results=False)
     t0 = time.perf_counter()
     rows = run_sweep(
@@ -147,10 +147,10 @@ def sweep_rows(args, santello: Path) -> dict[str, dict[str, dict]]:
         **common,
     )
     print(f"sweep with the derived basis: {len(rows)} rows, {time.perf_counter() - t0:.0f} s")
-    out["derived"] = {r["key"]: r for r in rows}
+    out["derived"] = {r.key: r for r in rows}
     if args.santello_rows:
         rows = [read_row(p) for p in sorted(Path(args.santello_rows).glob("*.json"))]
-        out["santello"] = {r["key"]: r for r in rows if r is not None}
+        out["santello"] = {r.key: r for r in rows if r is not None}
         print(f"Santello rows read from {args.santello_rows}: {len(out['santello'])}")
     else:
         t0 = time.perf_counter()
@@ -158,7 +158,7 @@ def sweep_rows(args, santello: Path) -> dict[str, dict[str, dict]]:
             out_dir=OUT / "sweep-santello", synergy_file=santello, force=args.force, **common
         )
         print(f"sweep with Santello's basis: {len(rows)} rows, {time.perf_counter() - t0:.0f} s")
-        out["santello"] = {r["key"]: r for r in rows}
+        out["santello"] = {r.key: r for r in rows}
     return out
 
 
@@ -232,17 +232,17 @@ def angles_section(hands: list[dict]) -> tuple[str, str]:
     return "\n".join(lines), _csv(table)
 
 
-def _ok(row: dict | None) -> bool | None:
-    if row is None or row.get("status") == "error":
+def _ok(row: SweepRow | None) -> bool | None:
+    if row is None or row.failed:
         return None
-    return bool(row.get("converged"))
+    return bool(row.converged)
 
 
 def _mark(v: bool | None) -> str:
     return "not run" if v is None else ("yes" if v else "**no**")
 
 
-def sweep_section(rows: dict[str, dict[str, dict]]) -> tuple[str, str, dict]:
+def sweep_section(rows: dict[str, dict[str, SweepRow]]) -> tuple[str, str, dict]:
     from pingrasp.study.sweep import row_stem
 
     lines, table, summary = [], [], {}
@@ -263,15 +263,15 @@ def sweep_section(rows: dict[str, dict[str, dict]]) -> tuple[str, str, dict]:
                     r = rows[basis].get(row_stem(grasp, model, nz, obj))
                     ok = _ok(r)
                     cells.append(_mark(ok))
-                    cells.append(_sci(None if r is None else r.get("J1_m2")))
+                    cells.append(_sci(None if r is None else r.J1_m2))
                     if obj == "j1+j2":
-                        cells.append(_sci(None if r is None else r.get("J2")))
+                        cells.append(_sci(None if r is None else r.J2))
                     summary.setdefault((grasp, obj, basis), {})[nz] = ok
                     table.append([grasp, "full" if nz is None else nz, obj, basis,
                                   "" if ok is None else int(ok),
-                                  "" if r is None else r.get("status"),
-                                  "" if r is None else r.get("J1_m2"),
-                                  "" if r is None else r.get("J2")])  # fmt: skip
+                                  "" if r is None else r.status,
+                                  "" if r is None else r.J1_m2,
+                                  "" if r is None else r.J2])  # fmt: skip
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines), _csv(table), summary

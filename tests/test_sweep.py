@@ -1,6 +1,6 @@
-"""The sweep (pingrasp.study.sweep): atomic rows, resuming, invalidation, failures, jobs,
-tables, plot,
-and the grasp analysis of every row (force closure, epsilon L1 / Linf, GWS volume).
+"""The sweep (pingrasp.study.sweep): atomic rows and their layout, resuming, invalidation,
+failures, jobs, tables, plot, and the grasp analysis of every row (force closure,
+epsilon L1 / Linf, GWS volume).
 
 Tiny sweeps of the tripod grasp: the full joint model (needs no synergy matrix) and
 n_z in {15, 1} (needs the shared Santello CSV; skipped when it is not there).
@@ -20,9 +20,16 @@ from pingrasp.model.objects import make_object
 from pingrasp.nlp.problem import SolverOptions
 from pingrasp.result import GraspResult
 from pingrasp.study import sweep
+from pingrasp.study.provenance import code_digest
 from pingrasp.study.scenario import Solver
+from pingrasp.study.sweep import SweepRow
 
-CSV = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "santello_synergies.csv"
+# Santello's matrix: ../shared/data beside the repository, else $PINGRASP_SYNERGIES
+CSV = next(
+    (p for p in (Path(__file__).resolve().parents[2] / "shared" / "data" / "santello_synergies.csv",
+                 Path(os.environ.get("PINGRASP_SYNERGIES") or "/nonexistent")) if p.is_file()),
+    Path("/nonexistent/santello_synergies.csv"),
+)  # fmt: skip
 needs_csv = pytest.mark.skipif(not CSV.is_file(), reason=f"{CSV} (Santello matrix) not here")
 GRASP = "tripod"
 FULL_ONLY = dict(n_z_values=(), include_full=True, progress=False)
@@ -68,17 +75,17 @@ def test_full_rows_written_atomically_and_resumed(tmp_path, monkeypatch, count_s
     monkeypatch.setattr(os, "replace", recording_replace)
     rows = sweep.run_sweep((GRASP,), tmp_path, save_results=False, **FULL_ONLY)
     assert len(count_solves) == 2
-    assert [r["key"] for r in rows] == ["tripod__full__nzfull__j1+j2", "tripod__full__nzfull__j1"]
-    assert _stems(tmp_path) == sorted(r["key"] for r in rows)
+    assert [r.key for r in rows] == ["tripod__full__nzfull__j1+j2", "tripod__full__nzfull__j1"]
+    assert _stems(tmp_path) == sorted(r.key for r in rows)
     for r in rows:
-        dst = tmp_path / "rows" / f"{r['key']}.json"
+        dst = tmp_path / "rows" / f"{r.key}.json"
         srcs = [s for s, d in replaced if d == dst]
         assert srcs and all(s.parent == dst.parent and s != dst for s in srcs)
         on_disk = json.loads(dst.read_text())
-        assert on_disk["settings_hash"] == r["settings_hash"]
+        assert on_disk["settings_hash"] == r.settings_hash
         assert on_disk["scenario"]["name"] == GRASP and on_disk["scenario"]["model"] == "full"
         assert "max_contact_gap" in on_disk["verification"]
-        assert on_disk["code_sha256"] == sweep.code_digest()
+        assert on_disk["code_sha256"] == code_digest()
         assert on_disk["status"] != "error" and on_disk["iterations"] > 0
         q = on_disk["quality"]
         assert (q["mu"], q["n_edges"], q["normals"]) == (0.5, 8, "finger")
@@ -91,8 +98,8 @@ def test_full_rows_written_atomically_and_resumed(tmp_path, monkeypatch, count_s
     assert not list((tmp_path / "rows").glob("*.tmp")), "no temporary file left behind"
     again = sweep.run_sweep((GRASP,), tmp_path, save_results=False, **FULL_ONLY)
     assert len(count_solves) == 2, "the second run solves nothing"
-    assert all(r["resumed"] for r in again)
-    assert [r["J1_m2"] for r in again] == [r["J1_m2"] for r in rows]
+    assert all(r.resumed for r in again)
+    assert [r.J1_m2 for r in again] == [r.J1_m2 for r in rows]
 
 
 def test_interrupted_sweep_resumes_where_it_stopped(tmp_path, monkeypatch):
@@ -111,7 +118,7 @@ def test_interrupted_sweep_resumes_where_it_stopped(tmp_path, monkeypatch):
     assert _stems(tmp_path) == ["tripod__full__nzfull__j1+j2"]
     rows = sweep.run_sweep((GRASP,), tmp_path, save_results=False, **FULL_ONLY)
     assert calls == ["j1+j2", "j1", "j1"], "only the missing row is solved"
-    assert [bool(r.get("resumed")) for r in rows] == [True, False]
+    assert [r.resumed for r in rows] == [True, False]
 
 
 def test_changed_setting_invalidates_row(tmp_path, count_solves):
@@ -124,12 +131,12 @@ def test_changed_setting_invalidates_row(tmp_path, count_solves):
         (GRASP,), tmp_path, overrides={"solver": SolverOptions(max_iter=999)}, **kw
     )
     assert len(count_solves) == 2, "another solver setting is another row"
-    assert changed[0]["settings_hash"] != first[0]["settings_hash"]
-    assert changed[0]["settings"]["solver"]["max_iter"] == 999
+    assert changed[0].settings_hash != first[0].settings_hash
+    assert changed[0].settings["solver"]["max_iter"] == 999
     sweep.run_sweep((GRASP,), tmp_path, overrides={"nodes": 9}, **kw)
     assert len(count_solves) == 3
     # a row file whose hash does not match (or that does not parse) is solved again
-    path = tmp_path / "rows" / f"{first[0]['key']}.json"
+    path = tmp_path / "rows" / f"{first[0].key}.json"
     data = json.loads(path.read_text())
     data["settings_hash"] = "stale"
     path.write_text(json.dumps(data))
@@ -151,10 +158,10 @@ def test_a_row_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypat
     monkeypatch.setattr(Solver, "solve", flaky)
     rows = sweep.run_sweep((GRASP,), tmp_path, save_results=False, **FULL_ONLY)
     bad, good = rows
-    assert bad["status"] == "error" and bad["converged"] is False
-    assert "RuntimeError: boom in this row" in bad["error"] and "Traceback" in bad["traceback"]
-    assert json.loads((tmp_path / "rows" / f"{bad['key']}.json").read_text())["status"] == "error"
-    assert good["status"] != "error" and good["iterations"] > 0
+    assert bad.status == "error" and bad.converged is False
+    assert "RuntimeError: boom in this row" in bad.error and "Traceback" in bad.traceback
+    assert json.loads((tmp_path / "rows" / f"{bad.key}.json").read_text())["status"] == "error"
+    assert good.status != "error" and good.iterations > 0
     # the table says so plainly, never blank
     sweep.make_tables(rows, tmp_path)
     md = (tmp_path / f"{GRASP}.md").read_text()
@@ -168,25 +175,25 @@ def test_a_row_that_raises_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypat
     # a row that raised is retried on the next run
     monkeypatch.setattr(Solver, "solve", original)
     again = sweep.run_sweep((GRASP,), tmp_path, save_results=False, **FULL_ONLY)
-    assert again[0]["status"] != "error" and not again[0].get("resumed")
-    assert again[1]["resumed"]
+    assert again[0].status != "error" and not again[0].get("resumed")
+    assert again[1].resumed
 
 
 @needs_csv
 def test_small_sweep_rows_and_results(small_sweep):
     out, rows = small_sweep
-    assert [(r["model"], r["n_z"], r["objective"]) for r in rows] == [
+    assert [(r.model, r.n_z, r.objective) for r in rows] == [
         ("synergy", 15, "j1+j2"), ("synergy", 1, "j1+j2"), ("synergy", 15, "j1"),
         ("synergy", 1, "j1"), ("full", None, "j1+j2"), ("full", None, "j1"),
     ]  # fmt: skip
-    assert _stems(out) == sorted(r["key"] for r in rows)
+    assert _stems(out) == sorted(r.key for r in rows)
     for r in rows:
-        assert r["status"] != "error", r.get("error")
-        assert (out / "results" / f"{r['key']}.npz").is_file()
-        if r["model"] == "synergy":
-            assert r["settings"]["synergy_sha256"]
+        assert r.status != "error", r.error
+        assert (out / "results" / f"{r.key}.npz").is_file()
+        if r.model == "synergy":
+            assert r.settings["synergy_sha256"]
     again = sweep.run_sweep((GRASP,), out, n_z_values=(15, 1), synergy_file=CSV, progress=False)
-    assert all(r["resumed"] for r in again)
+    assert all(r.resumed for r in again)
 
 
 @needs_csv
@@ -208,7 +215,7 @@ def test_tables_have_the_papers_columns(small_sweep, tmp_path):
     body = [ln for ln in md if ln.startswith("| ") and not ln.startswith("| n_z")]
     assert [ln.split("|")[1].strip() for ln in body] == ["15", "1", "full"]
     j1 = body[0].split("|")[3].strip()
-    assert "e" in j1 and float(j1) == pytest.approx(rows[0]["J1_m2"], rel=1e-2)
+    assert "e" in j1 and float(j1) == pytest.approx(rows[0].J1_m2, rel=1e-2)
     assert summary["rows"] == 6 and summary["cpu"] and summary["versions"]["casadi"]
     assert set(summary["counts"][GRASP]) == {"j1+j2", "j1"}
     assert summary["total_solve_time_s"] > 0
@@ -217,11 +224,11 @@ def test_tables_have_the_papers_columns(small_sweep, tmp_path):
     assert "L = 0.03 m (the sphere's radius)" in "\n".join(md)
     col = table[0].index("J1+J2: force closure")
     assert {line[col] for line in table[1:]} <= {"yes", "no"}
-    by_key = {r["key"]: r for r in rows}
-    assert table[1][col] == ("yes" if by_key["tripod__synergy__nz15__j1+j2"]["force_closure"]
+    by_key = {r.key: r for r in rows}
+    assert table[1][col] == ("yes" if by_key["tripod__synergy__nz15__j1+j2"].force_closure
                              else "no")  # fmt: skip
     eps = table[0].index("only J1: epsilon L1 [-]")
-    assert float(table[1][eps]) == pytest.approx(by_key["tripod__synergy__nz15__j1"]["epsilon_l1"])
+    assert float(table[1][eps]) == pytest.approx(by_key["tripod__synergy__nz15__j1"].epsilon_l1)
     q = summary["quality"][f"{GRASP}/j1+j2"]
     assert q["rows"] == 3 and 0 <= q["force_closure"] <= 3
     assert summary["quality_settings"] == sweep.QUALITY
@@ -245,21 +252,21 @@ def test_parallel_gives_the_same_rows_and_records_errors(small_sweep, tmp_path):
         (GRASP,), tmp_path, n_z_values=(99, 1), synergy_file=CSV, progress=False, jobs=2,
         save_results=False,
     )  # fmt: skip
-    by = {r["key"]: r for r in rows}
-    assert len(rows) == 6 and all(r["pid"] != os.getpid() for r in rows)
+    by = {r.key: r for r in rows}
+    assert len(rows) == 6 and all(r.pid != os.getpid() for r in rows)
     for obj in ("j1+j2", "j1"):
         bad = by[f"tripod__synergy__nz99__{obj}"]
-        assert bad["status"] == "error" and "n_z" in bad["error"]
-    same = [r for r in serial if r["n_z"] != 15]
+        assert bad.status == "error" and "n_z" in bad.error
+    same = [r for r in serial if r.n_z != 15]
     assert len(same) == 4
     for b in same:
-        a = by[b["key"]]
-        assert a["settings_hash"] == b["settings_hash"]
-        assert (a["status"], a["converged"], a["iterations"]) == (
-            b["status"], b["converged"], b["iterations"],
+        a = by[b.key]
+        assert a.settings_hash == b.settings_hash
+        assert (a.status, a.converged, a.iterations) == (
+            b.status, b.converged, b.iterations,
         )  # fmt: skip
         for k in ("J1_m2", "J2"):
-            assert a[k] == pytest.approx(b[k], rel=1e-6, abs=1e-20)
+            assert getattr(a, k) == pytest.approx(getattr(b, k), rel=1e-6, abs=1e-20)
 
 
 @needs_csv
@@ -267,15 +274,15 @@ def test_row_quality_is_the_analysis_of_its_saved_result(small_sweep):
     """One place computes it: analyse_result = quality.analyse_grasp on the result's contacts."""
     out, rows = small_sweep
     for r in rows:
-        res = GraspResult.load(out / r["result"])
-        assert res.quality["epsilon_l1"] == r["epsilon_l1"]
+        res = GraspResult.load(out / r.result)
+        assert res.quality["epsilon_l1"] == r.epsilon_l1
         obj = make_object(res.object)
         q = analyse_grasp(res.contact_points, res.contact_normals, obj.position,
                           obj.characteristic_length, mu=0.5, m=8)  # fmt: skip
-        assert q.force_closure == r["force_closure"]
-        assert q.epsilon_l1 == pytest.approx(r["epsilon_l1"], abs=1e-12)
-        assert q.epsilon_linf == pytest.approx(r["epsilon_linf"], abs=1e-12)
-        assert q.gws_volume_l1 == pytest.approx(r["gws_volume_l1"], rel=1e-9)
+        assert q.force_closure == r.force_closure
+        assert q.epsilon_l1 == pytest.approx(r.epsilon_l1, abs=1e-12)
+        assert q.epsilon_linf == pytest.approx(r.epsilon_linf, abs=1e-12)
+        assert q.gws_volume_l1 == pytest.approx(r.gws_volume_l1, rel=1e-9)
 
 
 def test_results_dir_keeps_full_results_elsewhere(tmp_path):
@@ -283,14 +290,14 @@ def test_results_dir_keeps_full_results_elsewhere(tmp_path):
         (GRASP,), tmp_path / "rows_here", objectives=("j1",), results_dir=tmp_path / "bulky",
         **FULL_ONLY,
     )  # fmt: skip
-    assert (tmp_path / "bulky" / f"{rows[0]['key']}.npz").is_file()
+    assert (tmp_path / "bulky" / f"{rows[0].key}.npz").is_file()
     assert not (tmp_path / "rows_here" / "results").exists()
-    assert GraspResult.load(tmp_path / "rows_here" / rows[0]["result"]).J1 == rows[0]["J1_m2"]
+    assert GraspResult.load(tmp_path / "rows_here" / rows[0].result).J1 == rows[0].J1_m2
     again = sweep.run_sweep(
         (GRASP,), tmp_path / "rows_here", objectives=("j1",), results_dir=tmp_path / "bulky",
         **FULL_ONLY,
     )  # fmt: skip
-    assert again[0]["resumed"]
+    assert again[0].resumed
 
 
 def test_changed_analysis_setting_invalidates_row(tmp_path, monkeypatch, count_solves):
@@ -298,8 +305,8 @@ def test_changed_analysis_setting_invalidates_row(tmp_path, monkeypatch, count_s
     first = sweep.run_sweep((GRASP,), tmp_path, **kw)
     monkeypatch.setitem(sweep.QUALITY, "mu", 0.3)
     second = sweep.run_sweep((GRASP,), tmp_path, **kw)
-    assert len(count_solves) == 2 and second[0]["settings_hash"] != first[0]["settings_hash"]
-    assert second[0]["quality"]["mu"] == 0.3
+    assert len(count_solves) == 2 and second[0].settings_hash != first[0].settings_hash
+    assert second[0].quality["mu"] == 0.3
 
 
 def test_paper_tables_transcribed():
@@ -317,11 +324,59 @@ def test_overrides_may_not_set_the_swept_settings(tmp_path):
         sweep.run_sweep((GRASP,), tmp_path, overrides={"n_z": 3}, **FULL_ONLY)
 
 
+def _row(**values) -> SweepRow:
+    """A row with made-up identity, for the functions that only read rows."""
+    ident = dict(key="k", grasp="tripod", model="synergy", n_z=1, objective="j1",
+                 settings_hash="h", scenario={}, settings={})  # fmt: skip
+    return SweepRow(**{**ident, **values})
+
+
 def test_build_time_is_counted_once_per_structure_and_process():
     rows = [
-        {"grasp": "tripod", "model": "synergy", "pid": 1, "build_time_s": 0.3},
-        {"grasp": "tripod", "model": "synergy", "pid": 1, "build_time_s": 0.3},
-        {"grasp": "tripod", "model": "synergy", "pid": 2, "build_time_s": 0.4},
-        {"grasp": "tripod", "model": "full", "pid": 1, "build_time_s": 0.2},
+        _row(model="synergy", pid=1, build_time_s=0.3),
+        _row(model="synergy", pid=1, build_time_s=0.3),
+        _row(model="synergy", pid=2, build_time_s=0.4),
+        _row(model="full", n_z=None, pid=1, build_time_s=0.2),
     ]
     assert sweep.total_build_time(rows) == pytest.approx(0.9)
+
+
+# the row files' layouts, key by key, as the sweep has always written them
+SOLVED_LAYOUT = [
+    "format", "key", "grasp", "model", "n_z", "objective", "settings_hash", "scenario",
+    "settings", "code_sha256", "hand", "nodes", "status", "converged", "iterations",
+    "solve_time_s", "J", "J1_m2", "J2", "contact_gap_m", "max_penetration_m", "quality",
+    "force_closure", "epsilon_l1", "epsilon_linf", "gws_volume_l1", "error", "solver_success",
+    "constraint_violation", "build_time_s", "row_time_s", "stages", "verification", "versions",
+    "finished", "pid",
+]  # fmt: skip
+FAILED_LAYOUT = [
+    "format", "key", "grasp", "model", "n_z", "objective", "settings_hash", "scenario",
+    "settings", "code_sha256", "status", "converged", "error", "traceback", "iterations",
+    "solve_time_s", "build_time_s", "J", "J1_m2", "J2", "contact_gap_m", "max_penetration_m",
+    "quality", "force_closure", "epsilon_l1", "epsilon_linf", "gws_volume_l1", "verification",
+    "versions", "finished", "pid",
+]  # fmt: skip
+
+
+def test_row_files_keep_their_layout_and_read_back(tmp_path):
+    solved = _row(status="Solve_Succeeded", converged=True, J1_m2=1e-20, pid=3)
+    assert list(solved.to_json()) == SOLVED_LAYOUT
+    solved.result = "results/k"
+    assert list(solved.to_json()) == [*SOLVED_LAYOUT, "result"]
+    failed = _row(status="error", error="RuntimeError: boom", traceback="Traceback ...")
+    assert list(failed.to_json()) == FAILED_LAYOUT
+    for row in (solved, failed):
+        path = tmp_path / f"{row.status}.json"
+        sweep.write_row(path, row)
+        text = path.read_text()
+        back = sweep.read_row(path)
+        assert back is not None and back.to_json() == row.to_json() and not back.resumed
+        sweep.write_row(path, back)
+        assert path.read_text() == text, "read and written again: the same bytes"
+    assert json.loads(text)["format"] == sweep.ROW_FORMAT
+    path.write_text(json.dumps({**json.loads(text), "format": "pingrasp-sweep-row/1"}))
+    assert sweep.read_row(path) is None, "another format is not a row of this one"
+    path.write_text(json.dumps({**json.loads(text), "surprise": 1}))
+    assert sweep.read_row(path) is None
+    assert solved.get("converged") is True and solved.get("no such field", "?") == "?"

@@ -1,0 +1,90 @@
+"""What decides a sweep row's result, as JSON data, and its hash.
+
+:func:`scenario_settings` collects the scenario dict (:meth:`Scenario.to_dict`, with
+its ``non_penetration``), the increment bounds, the IPOPT options, the content of
+the hand's URDF and spec, the content of the synergy matrix (its path too, which the
+hash leaves out), the grasp-analysis settings (:data:`~pingrasp.analysis.grasp.QUALITY`)
+and the row format; :func:`settings_hash` is the sha256 a row carries.  A row on
+disk with another hash is solved again.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, fields, is_dataclass
+from pathlib import Path
+
+from ...analysis.grasp import QUALITY
+from ..provenance import file_digest
+from .jsonsafe import json_default, json_safe
+from .rows import ROW_FORMAT
+
+# Scenario fields covered by scenario_settings (or not deciding the result: the name of
+# the file, prose)
+COVERED = frozenset({"name", "hand", "contacts", "object", "objective", "model", "n_z",
+                     "nodes", "wrist_position", "wrist_rpy", "posture", "bounds", "solver",
+                     "spec", "synergy_file", "description", "path"})  # fmt: skip
+
+
+def synergy_path(sc) -> Path | None:
+    """The synergy matrix a synergy scenario of the sweep reads (None: there is none)."""
+    from ...synergies.basis import find_synergies
+
+    return find_synergies(None, sc.synergy_file)
+
+
+def _hand_files(sc) -> dict:
+    """sha256 of the hand's files (its URDF and spec beside it), by file name."""
+    from ...model.hand import resolve_hand_path
+
+    hand_path = resolve_hand_path(sc.hand)
+    out = {}
+    for p in sorted({hand_path, hand_path.with_suffix(".urdf"), hand_path.with_suffix(".toml")}):
+        digest = file_digest(p)
+        if digest:
+            out[p.name] = digest
+    return out
+
+
+def other_fields(sc) -> dict:
+    """Scenario settings that to_dict() does not hold (future fields change the hash too)."""
+    out = {}
+    for f in fields(sc):
+        if f.name in COVERED:
+            continue
+        v = getattr(sc, f.name)
+        out[f.name] = json_safe(asdict(v) if is_dataclass(v) else v)
+    return out
+
+
+def scenario_settings(sc) -> dict:
+    """Everything that decides a row's result, as JSON data (what the row's hash covers)."""
+    settings = {
+        "scenario": sc.to_dict(),
+        "spec": None if sc.spec is None else Path(sc.spec).name,
+        "spec_sha256": file_digest(Path(sc.spec)) if sc.spec else None,
+        "hand_files_sha256": _hand_files(sc),
+        "bounds": asdict(sc.bounds),
+        "solver": sc.solver.ipopt(),
+        "other": other_fields(sc),
+        "synergy_sha256": None,
+        "synergy_file": None,
+        "quality": dict(QUALITY),
+        "row_format": ROW_FORMAT,
+    }
+    if sc.model == "synergy":
+        path = synergy_path(sc)
+        settings["synergy_file"] = None if path is None else str(path)
+        settings["synergy_sha256"] = file_digest(path)
+    return settings
+
+
+def settings_hash(settings: dict) -> str:
+    """sha256 of the settings, paths left out (a moved synergy file is the same matrix)."""
+    keyed = {k: v for k, v in settings.items() if k != "synergy_file"}
+    text = json.dumps(keyed, sort_keys=True, default=json_default)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+__all__ = ["other_fields", "scenario_settings", "settings_hash", "synergy_path"]
