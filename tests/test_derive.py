@@ -13,7 +13,6 @@ import pytest
 from pingrasp.cli.main import main
 from pingrasp.exceptions import ScenarioError, SpecError, SynergyError
 from pingrasp.model.hand import Hand, HandSpec
-from pingrasp.nlp.problem import J1_TOL, J2_TOL
 from pingrasp.study.derive import (
     DEFAULT_FAMILY,
     Family,
@@ -37,6 +36,9 @@ from pingrasp.synergies.basis import (
 )
 
 REPO = Path(__file__).resolve().parents[1]
+# this test's own convergence thresholds: J1 [m^2] and |J2| [-] (the paper's orders)
+J1_TOL = 1e-12
+J2_TOL = 1e-10
 HAND_BASIS = REPO / "urdf" / "hand.synergies.csv"
 PARADIGMATIC_BASIS = REPO / "urdf" / "paradigmatic.synergies.csv"
 

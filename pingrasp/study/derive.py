@@ -56,11 +56,9 @@ import hashlib
 import io
 import json
 import math
-import multiprocessing as mp
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -72,6 +70,8 @@ from ..exceptions import ScenarioError, SynergyError, unknown_names
 from ..model.hand import Hand, HandSpec
 from ..model.objects import OBJECT_TYPES, make_object
 from ..synergies.basis import CSV_MEAN_COLUMN, SynergyBasis
+from .cache import ProblemCache
+from .pool import Failure, ProcessPool
 from .provenance import code_digest, file_digest, versions
 
 if sys.version_info >= (3, 11):
@@ -447,37 +447,36 @@ def plan_grasps(
 # -- solving ----------------------------------------------------------------------------------
 
 
-class _GraspSolver:
-    """Solves planned grasps on one hand, one NLP per (object type, contacts)."""
+class GraspSolver:
+    """Solves planned grasps on one hand, one NLP per (object type, contacts).
 
-    def __init__(self, hand: Hand, family: Family):
+    The NLPs come from a :class:`~pingrasp.study.cache.ProblemCache` (the full joint
+    model, the family's N, objective and non-penetration mode); every grasp is a
+    cold start from the hand's rest posture with the wrist at the origin.
+    """
+
+    def __init__(self, hand: Hand, family: Family, cache: ProblemCache | None = None):
         self.hand = hand
         self.family = family
-        self._problems: dict = {}
+        self.cache = ProblemCache() if cache is None else cache
 
     def problem(self, kind: str, contacts: tuple[str, ...]):
-        from ..nlp.problem import GraspProblem
-
-        key = (kind, contacts)
-        if key not in self._problems:
-            self._problems[key] = GraspProblem(
-                self.hand,
-                OBJECT_TYPES[kind],
-                list(contacts),
-                nodes=self.family.nodes,
-                objective=self.family.objective,
-                non_penetration=self.family.non_penetration,
-            )
-        return self._problems[key]
+        return self.cache.problem(
+            self.hand, OBJECT_TYPES[kind], contacts, nodes=self.family.nodes,
+            objective=self.family.objective, non_penetration=self.family.non_penetration,
+        )  # fmt: skip
 
     def solve(self, g: PlannedGrasp) -> dict:
-        """The facts of one solve (deterministic ones only, plus its time)."""
+        """The facts of one solve (deterministic ones only, plus its time [s])."""
         out = {"index": g.index, "grasp": g.grasp}
         try:
             obj = make_object(g.object)
             prob = self.problem(obj.kind, g.contacts)
             q0 = self.hand.configuration(self.hand.rest_posture())
-            r = prob.solve(obj, q0)
+            r = prob.solve(
+                obj, q0, objective=self.family.objective,
+                non_penetration=self.family.non_penetration,
+            )  # fmt: skip
         except Exception as exc:  # noqa: BLE001 - one grasp's failure is recorded, not fatal
             out.update(status="error", error=f"{type(exc).__name__}: {exc}", converged=False)
             return out
@@ -494,17 +493,26 @@ class _GraspSolver:
         return out
 
 
-_WORKER: _GraspSolver | None = None
+_WORKER: GraspSolver | None = None
 
 
 def _init_worker(urdf: str, spec: HandSpec, family: Family) -> None:
+    """A worker process's start: its own hand and solver, for its lifetime."""
     global _WORKER
-    _WORKER = _GraspSolver(Hand(urdf, spec), family)
+    _WORKER = GraspSolver(Hand(urdf, spec), family)
 
 
 def _work(group: list[PlannedGrasp]) -> list[dict]:
     assert _WORKER is not None
     return [_WORKER.solve(g) for g in group]
+
+
+def _died(group: list[PlannedGrasp], failure: Failure) -> list[dict]:
+    """The outcomes of a group whose worker failed (died, or the group did not pickle)."""
+    what = "worker process died while solving this grasp" if failure.died else "worker failed"
+    error = f"{what} ({failure.error})"
+    return [{"index": g.index, "grasp": g.grasp, "status": "error", "error": error,
+             "converged": False} for g in group]  # fmt: skip
 
 
 def solve_grasps(
@@ -518,8 +526,10 @@ def solve_grasps(
     """Solve the planned grasps (``jobs`` worker processes); the outcomes in plan order.
 
     With ``jobs > 1`` the grasps of one structure (object type, contacts) go to one
-    worker together, so each NLP is built once; the largest groups go first.
-    Every grasp is a cold start, so where it is solved does not change its outcome.
+    worker together, so each NLP is built once; the largest groups go first.  A group
+    whose worker dies is retried alone (:class:`~pingrasp.study.pool.ProcessPool`);
+    if it kills its process again, its grasps are recorded as errors.  Every grasp is
+    a cold start, so where it is solved does not change its outcome.
     """
     total = len(planned)
     outcomes: dict[int, dict] = {}
@@ -530,7 +540,7 @@ def solve_grasps(
             progress(len(outcomes), total, o)
 
     if jobs <= 1 or total <= 1:
-        solver = _GraspSolver(hand, family)
+        solver = GraspSolver(hand, family)
         for g in planned:
             done(solver.solve(g))
     else:
@@ -538,15 +548,13 @@ def solve_grasps(
         for g in planned:
             groups.setdefault((g.object["type"], g.contacts), []).append(g)
         order = sorted(groups.values(), key=lambda grp: (-len(grp), grp[0].index))
-        ctx = mp.get_context("spawn")
-        args = (str(hand.urdf_path), hand.spec, family)
-        with ProcessPoolExecutor(
-            max_workers=min(int(jobs), len(order)), mp_context=ctx, initializer=_init_worker,
-            initargs=args,
-        ) as ex:  # fmt: skip
-            for f in as_completed([ex.submit(_work, grp) for grp in order]):
-                for o in f.result():
-                    done(o)
+        pool = ProcessPool(
+            min(int(jobs), len(order)), initializer=_init_worker,
+            initargs=(str(hand.urdf_path), hand.spec, family),
+        )  # fmt: skip
+        for i, result in pool.run(_work, order):
+            for o in _died(order[i], result) if isinstance(result, Failure) else result:
+                done(o)
     return [outcomes[g.index] for g in planned]
 
 
@@ -800,6 +808,7 @@ __all__ = [
     "Family",
     "FamilyError",
     "GraspFrame",
+    "GraspSolver",
     "PlannedGrasp",
     "derive_synergies",
     "grasp_frame",
