@@ -380,3 +380,21 @@ def test_row_files_keep_their_layout_and_read_back(tmp_path):
     path.write_text(json.dumps({**json.loads(text), "surprise": 1}))
     assert sweep.read_row(path) is None
     assert solved.get("converged") is True and solved.get("no such field", "?") == "?"
+
+
+def test_run_sweep_and_solve_agree_on_the_hands_default_basis(tmp_path, monkeypatch):
+    """No matrix named anywhere: the sweep finds the hand's own basis, as solve() does."""
+    from pingrasp.study.scenario import solve
+    from pingrasp.synergies.basis import ENV_VAR, default_synergy_path
+
+    monkeypatch.delenv(ENV_VAR, raising=False)
+    rows = sweep.run_sweep(
+        (GRASP,), tmp_path, n_z_values=(15,), objectives=("j1+j2",), include_full=False,
+        save_results=False, progress=False,
+    )  # fmt: skip
+    (row,) = rows
+    assert row.status != "error", row.error
+    assert Path(row.settings["synergy_file"]) == default_synergy_path("hand")
+    r = solve(GRASP, n_z=15)
+    assert (row.status, row.converged, row.iterations) == (r.status, r.converged, r.iterations)
+    assert row.J1_m2 == r.J1 and row.J2 == r.J2

@@ -34,7 +34,7 @@ from ..progress import ProgressBar
 from ..provenance import code_digest, now, versions
 from ..scenario import Scenario, Solver
 from .rows import OBJECTIVES, SweepRow, SweepTask, failed_row, read_row, row_stem, write_row
-from .settings import scenario_settings, settings_hash, synergy_path
+from .settings import scenario_settings, settings_hash
 
 
 def solve_task(task: SweepTask, solver: Solver) -> SweepRow:
@@ -101,7 +101,7 @@ def plan_tasks(
                 if model == "full"
                 else base.replace(objective=obj, n_z=k)
             )
-            if sc.model == "synergy" and synergy_path(sc) is None:
+            if sc.model == "synergy" and sc.synergy_source() is None:
                 from ...synergies.basis import MISSING_MATRIX_HELP
 
                 raise SynergyError(MISSING_MATRIX_HELP.rstrip())
@@ -169,12 +169,13 @@ def run_sweep(
 
     ``grasps``: built-in scenario names or scenario files; ``overrides``: scenario
     settings applied to every row (``Scenario.replace``; not model, n_z or
-    objective); ``synergy_file``: the synergy matrix (else the scenario's value or
-    $PINGRASP_SYNERGIES); ``results_dir``: where the full results go with
-    ``save_results`` (default ``out_dir/results``; e.g. a git-ignored folder, to keep
-    the bulky NPZ files out of a committed ``out_dir``).  Returns the rows in sweep
-    order; rows found on disk with the same settings are returned as they are (with
-    ``resumed`` True) and not solved.  See the module docstring.
+    objective); ``synergy_file``: the synergy matrix (else the scenario's value,
+    $PINGRASP_SYNERGIES or the hand's default basis, as :func:`pingrasp.solve` finds
+    it); ``results_dir``: where the full results go with ``save_results`` (default
+    ``out_dir/results``; e.g. a git-ignored folder, to keep the bulky NPZ files out of
+    a committed ``out_dir``).  Returns the rows in sweep order; rows found on disk with
+    the same settings are returned as they are (with ``resumed`` True) and not solved.
+    See the module docstring.
     """
     out_dir = Path(out_dir)
     (out_dir / "rows").mkdir(parents=True, exist_ok=True)

@@ -2,10 +2,12 @@
 
 :func:`scenario_settings` collects the scenario dict (:meth:`Scenario.to_dict`, with
 its ``non_penetration``), the increment bounds, the IPOPT options, the content of
-the hand's URDF and spec, the content of the synergy matrix (its path too, which the
-hash leaves out), the grasp-analysis settings (:data:`~pingrasp.analysis.grasp.QUALITY`)
-and the row format; :func:`settings_hash` is the sha256 a row carries.  A row on
-disk with another hash is solved again.
+the hand's URDF and spec, the content of the synergy matrix
+(:meth:`Scenario.synergy_source`: the scenario's file, else $PINGRASP_SYNERGIES, else
+the hand's default basis; its path too, which the hash leaves out), the
+grasp-analysis settings (:data:`~pingrasp.analysis.grasp.QUALITY`) and the row
+format; :func:`settings_hash` is the sha256 a row carries.  A row on disk with
+another hash is solved again.
 """
 
 from __future__ import annotations
@@ -25,13 +27,6 @@ from .rows import ROW_FORMAT
 COVERED = frozenset({"name", "hand", "contacts", "object", "objective", "model", "n_z",
                      "nodes", "wrist_position", "wrist_rpy", "posture", "bounds", "solver",
                      "spec", "synergy_file", "description", "path"})  # fmt: skip
-
-
-def synergy_path(sc) -> Path | None:
-    """The synergy matrix a synergy scenario of the sweep reads (None: there is none)."""
-    from ...synergies.basis import find_synergies
-
-    return find_synergies(None, sc.synergy_file)
 
 
 def _hand_files(sc) -> dict:
@@ -74,7 +69,7 @@ def scenario_settings(sc) -> dict:
         "row_format": ROW_FORMAT,
     }
     if sc.model == "synergy":
-        path = synergy_path(sc)
+        path = sc.synergy_source()
         settings["synergy_file"] = None if path is None else str(path)
         settings["synergy_sha256"] = file_digest(path)
     return settings
@@ -87,4 +82,4 @@ def settings_hash(settings: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-__all__ = ["other_fields", "scenario_settings", "settings_hash", "synergy_path"]
+__all__ = ["other_fields", "scenario_settings", "settings_hash"]
