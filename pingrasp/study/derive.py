@@ -447,7 +447,7 @@ def plan_grasps(
 # -- solving ----------------------------------------------------------------------------------
 
 
-class GraspSolver:
+class _GraspSolver:
     """Solves planned grasps on one hand, one NLP per (object type, contacts).
 
     The NLPs come from a :class:`~pingrasp.study.cache.ProblemCache` (the full joint
@@ -493,13 +493,13 @@ class GraspSolver:
         return out
 
 
-_WORKER: GraspSolver | None = None
+_WORKER: _GraspSolver | None = None
 
 
 def _init_worker(urdf: str, spec: HandSpec, family: Family) -> None:
     """A worker process's start: its own hand and solver, for its lifetime."""
     global _WORKER
-    _WORKER = GraspSolver(Hand(urdf, spec), family)
+    _WORKER = _GraspSolver(Hand(urdf, spec), family)
 
 
 def _work(group: list[PlannedGrasp]) -> list[dict]:
@@ -540,7 +540,7 @@ def solve_grasps(
             progress(len(outcomes), total, o)
 
     if jobs <= 1 or total <= 1:
-        solver = GraspSolver(hand, family)
+        solver = _GraspSolver(hand, family)
         for g in planned:
             done(solver.solve(g))
     else:
@@ -808,7 +808,6 @@ __all__ = [
     "Family",
     "FamilyError",
     "GraspFrame",
-    "GraspSolver",
     "PlannedGrasp",
     "derive_synergies",
     "grasp_frame",

@@ -13,12 +13,16 @@ import json
 import os
 from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ...analysis.grasp import QUALITY_FIELDS
 from ...modes import Objective
 from ...result import atomic_write_text
 from ..provenance import now, versions
 from .jsonsafe import json_default, json_safe
+
+if TYPE_CHECKING:  # the row module does not need the scenario module at run time
+    from ..scenario import Scenario
 
 ROW_FORMAT = "pingrasp-sweep-row/2"  # /2: rows carry the grasp analysis
 #: The sweep's objectives, in its tables' order: J1 + J2 first, then J1 alone.
@@ -45,7 +49,7 @@ class SweepTask:
     n_z: int | None
     objective: str
     stem: str
-    scenario: object  # a pingrasp.study.scenario.Scenario
+    scenario: Scenario
     settings: dict
     hash: str
     out_dir: str
