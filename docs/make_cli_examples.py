@@ -3,7 +3,9 @@
     python docs/make_cli_examples.py
 
 Each transcript below is a code block of docs/cli.md whose first line is
-``$ <its first command>``; the commands run in order in one temporary folder
+``$ <its first command>``; the commands run this repository's ``pingrasp``
+(``python -m pingrasp`` with the repository first on PYTHONPATH, whatever
+installation a ``pingrasp`` on the PATH belongs to) in order in one temporary folder
 (the later ones read the results of the earlier ones), with Santello's matrix
 from $PINGRASP_SYNERGIES or ../shared/data (unset for the commands marked so),
 and the block is replaced by what they printed (stdout and stderr, as a
@@ -118,6 +120,15 @@ BLOCKS = [
 ]
 
 
+def command(folder: Path) -> str:
+    """A ``pingrasp`` command in ``folder`` that runs this repository's code (with PYTHONPATH
+    set to it), not whichever installation a ``pingrasp`` on the PATH belongs to."""
+    script = folder / "pingrasp"
+    script.write_text(f'#!/bin/sh\nexec "{sys.executable}" -m pingrasp "$@"\n')
+    script.chmod(0o755)
+    return str(folder)
+
+
 def run_block(commands: list[str], folder: Path, env: dict, keep_from: str | None = None) -> str:
     out, last = [], 0
     for k, cmd in enumerate(commands):
@@ -150,10 +161,11 @@ def main() -> int:
     env = dict(os.environ)
     if "PINGRASP_SYNERGIES" not in env and SANTELLO.is_file():
         env["PINGRASP_SYNERGIES"] = str(SANTELLO)
-    env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
     md = CLI_MD.read_text()
-    with tempfile.TemporaryDirectory() as d:
+    with tempfile.TemporaryDirectory() as d, tempfile.TemporaryDirectory() as b:
         folder = Path(d)
+        env["PATH"] = os.pathsep.join([command(Path(b)), env.get("PATH", "")])
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
         setup(folder)
         for block in BLOCKS:
             commands = block["commands"]
