@@ -748,10 +748,10 @@ class SweepProbes:
         self._undo.append((module, name, original))
 
     def __enter__(self) -> SweepProbes:
+        import pingrasp.analysis.grasp
         import pingrasp.study.solver
-        import pingrasp.study.sweep
 
-        self._wrap(pingrasp.study.sweep, "analyse_result", "analysis",
+        self._wrap(pingrasp.analysis.grasp, "analyse_result", "analysis",
                    **({"compute_linf": True} if self.linf else {}))  # fmt: skip
         self._wrap(pingrasp.study.solver, "verify_grasp", "verification")
         return self

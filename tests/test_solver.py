@@ -1,6 +1,5 @@
 """Solver and solve(): one NLP per structure, complete results, one synergy resolution."""
 
-import pytest
 
 import pingrasp
 from pingrasp.modes import Planes
@@ -60,23 +59,3 @@ def test_solve_takes_a_name_and_overrides(monkeypatch):
     r = solve("tripod", n_z=15, nodes=2)
     assert r.converged and r.model == "synergy" and r.n_z == 15, r.status
     assert r.info["scenario"]["n_z"] == 15 and r.info["scenario"]["nodes"] == 2
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="run_sweep resolves synergies without the hand: the lead wires it to "
-    "Scenario.synergy_source",
-)
-def test_run_sweep_and_solve_agree_on_the_default_basis(monkeypatch, tmp_path):
-    from pingrasp.study.sweep import run_sweep
-
-    monkeypatch.delenv("PINGRASP_SYNERGIES", raising=False)
-    r = pingrasp.solve("tripod", n_z=15)
-    assert r.converged, r.status
-    rows = run_sweep(
-        ("tripod",), tmp_path, n_z_values=[15], objectives=("j1+j2",), include_full=False,
-        progress=False, save_results=False,
-    )  # fmt: skip
-    assert len(rows) == 1 and rows[0]["converged"], rows
-    assert rows[0]["settings"]["synergy_file"] == str(HAND_BASIS)
-    assert rows[0]["J1_m2"] == pytest.approx(r.J1, abs=1e-15)

@@ -6,7 +6,7 @@ from .common import EXIT_OK, UserError, load_result
 
 
 def run(args) -> int:
-    from ..study.sweep import analyse_result
+    from ..analysis.grasp import analyse_result
 
     result = load_result(args.result)
     if result.contact_points is None or result.contact_normals is None:
@@ -14,7 +14,7 @@ def run(args) -> int:
     # quality.py wants normals INTO the object (the direction a finger pushes).  The result
     # stores each finger surface's OUTWARD normal at its contact point: pointing away from
     # the finger, that is into the object (J2 = 0 when it points at the centre), so it is
-    # used as it is (pingrasp.study.sweep.analyse_result, shared with the sweep's tables).
+    # used as it is (pingrasp.analysis.grasp.analyse_result, shared with the sweep's tables).
     a = analyse_result(
         result, mu=args.mu, m=args.edges, normals=args.normals, compute_linf=not args.no_linf
     )

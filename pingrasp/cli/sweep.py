@@ -20,35 +20,13 @@ def scenarios_of(grasps: list[str]) -> list:
     return scenarios
 
 
-def sweep_synergy_file(scenarios: list, n_z: int, given: Path | None) -> Path | None:
-    """The synergy file to give the sweep: --synergy-file, else the grasps' hands' default
-    basis when no grasp names a file (and none is in $PINGRASP_SYNERGIES), else None (the
-    sweep finds the scenarios' and the environment's matrices itself)."""
-    from ..synergies import find_synergies
-
-    if given is not None:
-        return given
-    variants = [sc.replace(n_z=n_z) for sc in scenarios]  # the sweep's synergy rows
-    if any(sc.synergy_source() is None for sc in variants):
+def check_synergies(scenarios: list, n_z: int) -> None:
+    """Every grasp's synergy rows find a matrix (each resolves its own: the scenario's
+    file, $PINGRASP_SYNERGIES, its hand's default basis); else the missing-matrix error."""
+    if any(sc.replace(n_z=n_z).synergy_source() is None for sc in scenarios):
         raise missing_matrix(
             "or sweep the full-joint model only: pingrasp sweep --n-z (with no values)"
         )
-    named = [find_synergies(None, sc.synergy_file) for sc in scenarios]  # file or environment
-    if all(g is None for g in named):
-        found = {sc.synergy_source() for sc in variants}  # the hands' default bases
-        if len(found) > 1:
-            raise UserError(
-                "the grasps' hands have different default synergy bases "
-                f"({', '.join(sorted(map(str, found)))}): sweep them one hand at a time, "
-                "or give --synergy-file"
-            )
-        return found.pop()
-    if any(g is None for g in named):
-        raise UserError(
-            "some grasps name a synergy file and others rely on their hand's default "
-            "basis: give --synergy-file"
-        )
-    return None
 
 
 def run(args) -> int:
@@ -57,8 +35,8 @@ def run(args) -> int:
     if not n_z_values and args.no_full:
         raise UserError("nothing to sweep: --n-z without values and --no-full")
     synergy_file = synergy_path(args.synergy_file)
-    if n_z_values:
-        synergy_file = sweep_synergy_file(scenarios, n_z_values[0], synergy_file)
+    if n_z_values and synergy_file is None:
+        check_synergies(scenarios, n_z_values[0])
     mod = library_module("study.sweep", "pingrasp sweep")
     out = Path(args.out)
     t0 = time.perf_counter()
@@ -73,9 +51,9 @@ def run(args) -> int:
         progress=True,
     )
     wall = time.perf_counter() - t0
-    done = sum(bool(r.get("converged")) for r in rows)
-    failed = [r.get("key", "?") for r in rows if r.get("error")]
-    resumed = sum(bool(r.get("resumed")) for r in rows)
+    done = sum(bool(r.converged) for r in rows)
+    failed = [r.key for r in rows if r.error]
+    resumed = sum(bool(r.resumed) for r in rows)
     print(
         f"{len(rows)} rows ({resumed} resumed from {out / 'rows'}), {done} converged, "
         f"{len(failed)} raised an error; {wall:.1f} s"
@@ -84,7 +62,7 @@ def run(args) -> int:
         print(f"  error in {key} (see its row file)")
     mod.make_tables(rows, out, meta={"jobs": args.jobs, "wall_time_s": wall})
     plot = mod.objectives_plot(rows, out / "objectives.png")
-    for grasp in dict.fromkeys(r.get("grasp") for r in rows if r.get("grasp")):
+    for grasp in dict.fromkeys(r.grasp for r in rows):
         print(f"table {grasp}: {out / (grasp + '.md')}  (and {grasp}.csv)")
     print(f"summary: {out / 'summary.json'}")
     print(f"plot: {plot}")

@@ -23,6 +23,7 @@ from ..modes import HandModel
 from ..nlp.problem import GraspProblem
 from ..result import GraspResult
 from ..synergies import MappedSynergies
+from .cache import ProblemCache
 from .scenario import Scenario
 
 
@@ -38,7 +39,7 @@ class Solver:
     def __init__(self) -> None:
         self._hands: dict[tuple, Hand] = {}
         self._synergies: dict[tuple, MappedSynergies] = {}
-        self._problems: dict[tuple, GraspProblem] = {}
+        self.problems = ProblemCache()
 
     def hand(self, sc: Scenario) -> Hand:
         """The scenario's hand, loaded on first use."""
@@ -69,17 +70,12 @@ class Solver:
         """
         hand = self.hand(sc)
         syn = self.synergies(sc, hand)
-        source = None if syn is None else syn.basis.source
-        shape = sc.object.shape_type
-        key = (str(sc.hand), str(sc.spec), source, shape, tuple(sc.contacts), sc.model,
-               sc.nodes, sc.non_penetration, repr(sc.bounds), repr(sc.solver))  # fmt: skip
-        if key not in self._problems:
-            self._problems[key] = GraspProblem(
-                hand, shape, sc.contacts, synergies=syn, n_z=sc.n_z,
-                nodes=sc.nodes, objective=sc.objective, bounds=sc.bounds, options=sc.solver,
-                non_penetration=sc.non_penetration,
-            )  # fmt: skip
-        return self._problems[key]
+        return self.problems.problem(
+            hand, sc.object.shape_type, sc.contacts, synergies=syn,
+            synergy_source="" if syn is None else syn.basis.source, n_z=sc.n_z,
+            nodes=sc.nodes, objective=sc.objective, bounds=sc.bounds, options=sc.solver,
+            non_penetration=sc.non_penetration,
+        )  # fmt: skip
 
     def solve(self, sc: Scenario, x0: np.ndarray | None = None) -> GraspResult:
         """Solve one scenario; the result carries coal's check and the scenario's settings."""
