@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-import warnings
 import zipfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -160,29 +159,6 @@ class GraspResult:
         if missing:
             raise PingraspError(f"{jpath}: not a result file, missing {sorted(missing)}")
         return cls(**{k: v for k, v in data.items() if k in names})
-
-
-# Transitional: code outside this module that still assigns these fields after
-# construction (the sweep's ``result.quality = ...``, two tests' ``r.urdf = ...``)
-# keeps working, with a DeprecationWarning, until it uses dataclasses.replace; then
-# this goes and every field is frozen.
-STILL_ASSIGNED = frozenset({"quality", "urdf"})
-_frozen_setattr = GraspResult.__setattr__
-
-
-def _deprecated_setattr(self, name: str, value) -> None:
-    if name not in STILL_ASSIGNED:
-        _frozen_setattr(self, name, value)  # raises FrozenInstanceError
-    warnings.warn(
-        f"GraspResult is immutable: assigning {name!r} is deprecated, make a new result "
-        f"with dataclasses.replace(result, {name}=...)",
-        DeprecationWarning,
-        stacklevel=2,
-    )
-    object.__setattr__(self, name, value)
-
-
-GraspResult.__setattr__ = _deprecated_setattr
 
 
 def _jsonable(o):

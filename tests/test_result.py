@@ -82,12 +82,3 @@ def test_the_saved_files_hold_every_field(tmp_path, result):
     assert set(data) == in_json
     back = GraspResult.load(tmp_path / "r")
     assert back.save(tmp_path / "again")[0].read_text() == jpath.read_text()
-
-
-def test_the_fields_still_assigned_elsewhere_warn(result):
-    import copy
-
-    r = copy.copy(result)
-    with pytest.warns(DeprecationWarning, match=r"dataclasses.replace\(result, quality=...\)"):
-        r.quality = {"force_closure": True}
-    assert r.quality == {"force_closure": True} and result.quality == {}

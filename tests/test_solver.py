@@ -1,6 +1,5 @@
 """Solver and solve(): one NLP per structure, complete results, one synergy resolution."""
 
-
 import pingrasp
 from pingrasp.modes import Planes
 from pingrasp.study.scenario import Scenario

@@ -13,6 +13,7 @@ from pingrasp.exceptions import HandFileError, PingraspError
 from pingrasp.model.hand import Hand
 from pingrasp.result import GraspResult
 from pingrasp.viz import html as viz
+from pingrasp.viz.inputs import result_label
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +61,7 @@ def test_scene_has_hand_object_contacts_and_arrows(grasps, hand, tmp_path):
     r = grasps[0]
     cmds = embedded_commands(viz.export_html(r, tmp_path / "a.html").read_text())
     objs = by_path(cmds, "set_object")
-    label = viz._label(r)
+    label = result_label(r)
     base = f"/pingrasp/{label}"
     hand_objs = [p for p in objs if p.startswith(base + "/hand/")]
     assert len(hand_objs) == hand.visual_model.ngeoms  # boxes and cylinders: one part each
@@ -102,7 +103,7 @@ def test_cylinder_axis_and_arrow_directions(grasps, hand):
     r = grasps[0]
     cmds = viz.scene_commands(r)
     tf = by_path(cmds, "set_transform")
-    base = f"/pingrasp/{viz._label(r)}"
+    base = f"/pingrasp/{result_label(r)}"
     data, gdata = hand.model.createData(), pin.GeometryData(hand.visual_model)
     pin.forwardKinematics(hand.model, data, r.q_final)
     pin.updateGeometryPlacements(hand.model, data, hand.visual_model, gdata)
@@ -134,7 +135,7 @@ def test_animation_over_the_time_nodes(grasps, hand, tmp_path):
     anims = [c for c in cmds if c["type"] == "set_animation"]
     assert len(anims) == 1 and cmds[-1] is anims[0]  # after every object it animates
     clips = {a["path"]: a["clip"] for a in anims[0]["animations"]}
-    base = f"/pingrasp/{viz._label(r)}/hand/"
+    base = f"/pingrasp/{result_label(r)}/hand/"
     assert set(clips) == {base + g.name for g in hand.visual_model.geometryObjects}
     n_nodes = len(r.trajectory)
     assert n_nodes == r.nodes + 1
@@ -271,17 +272,17 @@ def test_mesh_visual_is_embedded(tiny_hand, tmp_path):
     r = fake_result(tiny_hand, sphere)
     cmds = viz.scene_commands(r, hand=tiny_hand)
     objs = by_path(cmds, "set_object")
-    mesh = objs[f"/pingrasp/{viz._label(r)}/hand/tip_0/mesh"]["object"]
+    mesh = objs[f"/pingrasp/{result_label(r)}/hand/tip_0/mesh"]["object"]
     assert mesh["geometries"][0]["type"] == "_meshfile"
     assert mesh["geometries"][0]["format"] == "stl"
     green = tiny_hand.visual_model.geometryObjects[1].meshColor  # the URDF's 0.2 0.8 0.3
     np.testing.assert_allclose(green[:3], (0.2, 0.8, 0.3), atol=1e-6)
     assert mesh["materials"][0]["color"] == viz._hex(green)
     # a visual without a URDF material gets HAND_COLOR
-    box = objs[f"/pingrasp/{viz._label(r)}/hand/base_0/box"]["object"]
+    box = objs[f"/pingrasp/{result_label(r)}/hand/base_0/box"]["object"]
     assert box["materials"][0]["color"] == viz._hex(viz.HAND_COLOR)
     tf = by_path(cmds, "set_transform")
-    scale = np.array(tf[f"/pingrasp/{viz._label(r)}/hand/tip_0/mesh"]["matrix"]).reshape(4, 4)
+    scale = np.array(tf[f"/pingrasp/{result_label(r)}/hand/tip_0/mesh"]["matrix"]).reshape(4, 4)
     np.testing.assert_allclose(np.diag(scale)[:3], 0.02)
 
 

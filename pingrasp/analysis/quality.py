@@ -514,6 +514,23 @@ class GraspQuality:
         return asdict(self)
 
 
+def _linf_metrics(sets: FloatArray, l1: _HullMetrics, compute_linf) -> tuple[_HullMetrics, float]:
+    """The L-infinity hull's metrics and epsilon (see :func:`analyse_grasp`'s ``compute_linf``)."""
+    nc, k = sets.shape[:2]
+    n_sum = (k + 1) ** nc
+    skip_open = compute_linf == "if_closure" and not l1.origin_inside
+    if not compute_linf or skip_open:
+        return _HullMetrics(math.nan, math.nan, False), (0.0 if skip_open else math.nan)
+    if n_sum > MAX_MINKOWSKI_POINTS:
+        raise ValueError(
+            f"L-infinity GWS of {nc} contacts with {k} primitive wrenches each needs "
+            f"{k + 1}^{nc} = {n_sum} Minkowski-sum points (> {MAX_MINKOWSKI_POINTS}); "
+            "use fewer contacts or cone edges m"
+        )
+    linf = _hull_metrics(_minkowski_with_zero(sets))
+    return linf, linf.signed_epsilon if l1.origin_inside and linf.origin_inside else 0.0
+
+
 def analyse_grasp(
     points: ArrayLike,
     normals: ArrayLike,
@@ -528,10 +545,8 @@ def analyse_grasp(
 
     Parameters
     ----------
-    points : array_like, shape (nc, 3)
-        Contact points [m].
-    normals : array_like, shape (nc, 3)
-        Inward contact normals (pointing INTO the object; normalised).
+    points, normals : array_like, shape (nc, 3)
+        Contact points [m] and inward contact normals (INTO the object; normalised).
     center : array_like, shape (3,)
         Object reference point [m] (torque origin).
     char_length : float
@@ -539,15 +554,14 @@ def analyse_grasp(
     mu : float, default 0.5
         Coulomb friction coefficient, ``mu >= 0``.
     m : int, default 8
-        Friction-cone edges per contact, ``m >= 3``.
+        Friction-cone edges per contact, 3 ... :data:`MAX_EDGES`.
     compute_linf : bool or "if_closure", default True, keyword-only
         If False, skip the L-infinity GWS (its fields are NaN and the size
         guard does not apply).  ``"if_closure"``: only when the L1 test finds
         force closure; otherwise ``epsilon_linf`` is 0.0, as it would be (no
         force closure), and the L-infinity volume and signed epsilon are NaN.
-        The L-infinity hull dominates the cost: for ``m = 8`` roughly 0.4 s
-        for 3 contacts, 5 s for 4, 50 s for 5 (the 6-D hull of ``(m + 1)^nc``
-        points has very many facets), against milliseconds for L1.
+        The L-infinity hull dominates the cost: the 6-D hull of ``(m + 1)^nc``
+        points (``m = 8``: 0.4 s for 3 contacts, 50 s for 5; L1: milliseconds).
 
     Returns
     -------
@@ -577,26 +591,12 @@ def analyse_grasp(
     p, n = _contacts(points, normals)
     c, L, mu, m = _center(center), _char_length(char_length), _mu(mu), _n_edges(m)
     sets = _wrench_sets(p, n, c, L, mu, m)
-    nc, k = sets.shape[:2]
-    n_sum = (k + 1) ** nc
     if compute_linf not in (True, False, "if_closure"):
         raise ValueError(f"compute_linf must be True, False or 'if_closure', got {compute_linf!r}")
     l1 = _hull_metrics(sets.reshape(-1, 6))
     _checked_closure(sets.reshape(-1, 6), l1)
-    skip_open = compute_linf == "if_closure" and not l1.origin_inside
-    compute_linf = bool(compute_linf) and not skip_open
-    if compute_linf and n_sum > MAX_MINKOWSKI_POINTS:
-        raise ValueError(
-            f"L-infinity GWS of {nc} contacts with {k} primitive wrenches each needs "
-            f"{k + 1}^{nc} = {n_sum} Minkowski-sum points (> {MAX_MINKOWSKI_POINTS}); "
-            "use fewer contacts or cone edges m"
-        )
-    if compute_linf:
-        linf = _hull_metrics(_minkowski_with_zero(sets))
-        eps_linf = linf.signed_epsilon if l1.origin_inside and linf.origin_inside else 0.0
-    else:
-        linf = _HullMetrics(math.nan, math.nan, False)
-        eps_linf = 0.0 if skip_open else math.nan
+    linf, eps_linf = _linf_metrics(sets, l1, compute_linf)
+    nc = sets.shape[0]
     return GraspQuality(
         force_closure=l1.origin_inside,
         epsilon_l1=l1.signed_epsilon if l1.origin_inside else 0.0,

@@ -23,7 +23,8 @@ import pinocchio as pin
 
 from ..exceptions import PingraspError
 from ..result import GraspResult
-from .html import CONTACT_COLOR, HAND_COLOR, OBJECT_COLOR, _as_list, _hands_for, _make_object
+from .html import CONTACT_COLOR, HAND_COLOR, OBJECT_COLOR
+from .inputs import drawable_object, hands_for, result_list
 
 #: Default viewpoints: (name, elevation [deg], azimuth [deg]).
 DEFAULT_VIEWS = (("front", -15.0, 60.0), ("side", 10.0, -20.0))
@@ -52,9 +53,9 @@ def grasp_figure(
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    results = _as_list(result_or_results)
+    results = result_list(result_or_results)
     views = _check_views(views)
-    hands = _hands_for(results, hand)
+    hands = hands_for(results, hand)
     rows = len(results)
     fig = Figure(figsize=(PANEL_INCHES * len(views), (0.8 * PANEL_INCHES + 0.6) * rows), dpi=dpi)
     FigureCanvasAgg(fig)
@@ -123,7 +124,7 @@ def posture_faces(r: GraspResult, hand) -> PostureFaces:
         M = gdata.oMg[i].homogeneous
         polys = shape_polygons(go.geometry, M, go.name)
         out.add(polys, colours.get(go.parentFrame, HAND_COLOR))
-    obj = _make_object(r.object, figure_title(r).splitlines()[0])
+    obj = drawable_object(r.object, figure_title(r).splitlines()[0])
     if obj is not None:
         try:
             shape = obj.coal_shape()

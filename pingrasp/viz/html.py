@@ -46,8 +46,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import HandFileError, PingraspError
+from ..exceptions import PingraspError
 from ..result import GraspResult
+from .inputs import drawable_object, hands_for, result_label, result_list
 
 # -- colours (RGB in [0, 1]) ---------------------------------------------------------------
 #: Hand geometry whose URDF visual gives no material; the built-in hand's "skin".
@@ -126,11 +127,13 @@ def scene_commands(
 
 
 def _build(results, hand, spacing, animate, labels) -> tuple[list[dict], list[_ResultScene]]:
-    results = _as_list(results)
+    results = result_list(results)
     if labels is not None and len(labels) != len(results):
         raise PingraspError(f"got {len(labels)} labels for {len(results)} results")
-    labels = _unique_labels(list(labels) if labels is not None else [_label(r) for r in results])
-    hands = _hands_for(results, hand)
+    labels = _unique_labels(
+        list(labels) if labels is not None else [result_label(r) for r in results]
+    )
+    hands = hands_for(results, hand)
     scenes = [_ResultScene(r, h, lab) for r, h, lab in zip(results, hands, labels, strict=True)]
     if spacing is None:  # clear of the neighbour's hand and object
         spacing = 1.4 * max(s.extent()[0] for s in scenes)
@@ -216,7 +219,7 @@ class _ResultScene:
             colour = tuple(rgba[:3]) if getattr(go, "overrideMaterial", False) else HAND_COLOR
             opacity = float(rgba[3]) if getattr(go, "overrideMaterial", False) else 1.0
             self.geoms.append((_safe(go.name), parts, colour, opacity))
-        self.obj = _make_object(result.object, label)
+        self.obj = drawable_object(result.object, label)
         self.obj_parts = []
         if self.obj is not None:
             try:
@@ -526,58 +529,6 @@ class _UuidSource:
         for e in elements:
             self.n += 1
             e.uuid = str(uuid.uuid5(_UUID_NS, str(self.n)))
-
-
-def _as_list(results) -> list[GraspResult]:
-    if isinstance(results, GraspResult):
-        return [results]
-    if isinstance(results, (str, bytes, Path)) or not isinstance(results, Sequence):
-        raise PingraspError(
-            f"expected a GraspResult or a list of them, got {type(results).__name__}"
-        )
-    results = list(results)
-    if not results:
-        raise PingraspError("no results to show: the list of grasp results is empty")
-    for i, r in enumerate(results):
-        if not isinstance(r, GraspResult):
-            raise PingraspError(f"results[{i}] is a {type(r).__name__}, not a GraspResult")
-    return results
-
-
-def _hands_for(results: list[GraspResult], hand) -> list:
-    if hand is not None:
-        return [hand] * len(results)
-    from ..model.hand import Hand
-
-    cache: dict[str, object] = {}
-    out = []
-    for r in results:
-        urdf = Path(str(r.urdf))
-        if not urdf.is_file():
-            raise HandFileError(
-                urdf, f"the URDF of result {_label(r)!r} is not there; pass hand=... to draw it"
-            )
-        key = str(urdf.resolve())
-        if key not in cache:
-            cache[key] = Hand(urdf)
-        out.append(cache[key])
-    return out
-
-
-def _make_object(spec: dict, label: str):
-    from ..model.objects import make_object
-
-    try:
-        return make_object(dict(spec))
-    except PingraspError as exc:
-        warnings.warn(f"result {label!r}: object not drawn ({exc})", stacklevel=4)
-        return None
-
-
-def _label(r: GraspResult) -> str:
-    name = (r.info or {}).get("scenario", {}).get("name") or str(r.object.get("type", "grasp"))
-    model = f"nz{r.n_z}" if r.n_z is not None else str(r.model)
-    return f"{name}_{model}_{r.objective}"
 
 
 def _safe(name: str) -> str:
