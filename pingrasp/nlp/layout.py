@@ -49,6 +49,12 @@ class Layout:
     def __init__(self, blocks: tuple[Block, ...], size: int):
         self.blocks = tuple(blocks)
         self.size = int(size)
+        # look-ups by name and by (name, node), in order: a solve's start asks for many
+        self._by_name: dict[str, list[Block]] = {}
+        self._by_node: dict[tuple[str, int | None], list[Block]] = {}
+        for b in self.blocks:
+            self._by_name.setdefault(b.name, []).append(b)
+            self._by_node.setdefault((b.name, b.node), []).append(b)
 
     def __iter__(self) -> Iterator[Block]:
         return iter(self.blocks)
@@ -63,10 +69,8 @@ class Layout:
 
     def select(self, name: str, node: int | None | type(...) = ..., tag=...) -> list[Block]:
         """The blocks called ``name`` (of one ``node`` and ``tag`` where given), in order."""
-        return [
-            b for b in self.blocks
-            if b.name == name and (node is ... or b.node == node) and (tag is ... or b.tag == tag)
-        ]  # fmt: skip
+        found = self._by_name.get(name, []) if node is ... else self._by_node.get((name, node), [])
+        return list(found) if tag is ... else [b for b in found if b.tag == tag]
 
     def one(self, name: str, node: int | None = None, tag=...) -> Block:
         """The one block called ``name`` at ``node``; KeyError when there is not exactly one."""

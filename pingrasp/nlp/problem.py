@@ -148,7 +148,7 @@ class GraspProblem:
         )
         self.kin = SymbolicKinematics(hand.model)
         self.q_bounds = configuration_bounds(hand)
-        self.blocks = self._blocks()
+        self.blocks = self.default_blocks()
         self._build()
         # the 1-node problem whose grasp starts a solve over N > 1 nodes (see solve)
         self.coarse = None
@@ -170,7 +170,7 @@ class GraspProblem:
             ) from None
 
     # -- structure --------------------------------------------------------------------------
-    def _blocks(self) -> tuple:
+    def default_blocks(self) -> tuple:
         """The NLP's blocks, in the order of their unknowns and rows."""
         w_step, a_step = increment_bounds(self.bounds, self.nodes, self.S is not None)
         out = [ReachChain(self.S, self.n_a, w_step, a_step, *self.q_bounds)]

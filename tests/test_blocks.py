@@ -1,0 +1,101 @@
+"""pingrasp.nlp.blocks: each block's unknowns, rows and solve-time bounds on the real hand."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from pingrasp.model.objects import Sphere
+from pingrasp.nlp.blocks.base import Block, Construction
+from pingrasp.nlp.blocks.limits import configuration_bounds, increment_bounds
+from pingrasp.nlp.options import ReachBounds
+from pingrasp.nlp.problem import GraspProblem
+from pingrasp.study.scenario import Scenario
+
+
+@pytest.fixture(scope="module")
+def hand():
+    from pingrasp.model.hand import Hand
+
+    return Hand("hand")
+
+
+def test_increment_bounds_are_the_totals_over_N():
+    B = ReachBounds(translation=0.4, rotation=3.0, synergy=4.0, joint=np.pi)
+    w, a = increment_bounds(B, 10, synergy=True)
+    np.testing.assert_allclose(w, [0.04] * 3 + [0.3] * 3)
+    assert a == pytest.approx(0.4)
+    assert increment_bounds(B, 4, synergy=False)[1] == pytest.approx(np.pi / 4)
+
+
+def test_configuration_bounds_are_the_urdf_limits_and_free_for_the_wrist(hand):
+    lo, hi = configuration_bounds(hand)
+    assert np.all(np.isinf(lo[:7])) and np.all(np.isinf(hi[:7]))
+    np.testing.assert_array_equal(lo[7:], hand.lower)
+    np.testing.assert_array_equal(hi[7:], hand.upper)
+
+
+def test_the_full_models_blocks_and_their_rows(hand):
+    prob = GraspProblem(hand, Sphere, ["thumb", "index", "middle"], nodes=3,
+                        non_penetration="final")  # fmt: skip
+    kinds = [type(b).__name__ for b in prob.blocks]
+    assert kinds == ["ReachChain", "Coordination", "ContactPoints", "ContactRegion",
+                     "TangentPlanes", "SeparatingPlanes", "Closure", "Tangency"]  # fmt: skip
+    x, g = prob.x_layout, prob.g_layout
+    nq, nv = hand.model.nq, hand.model.nv
+    for n in (1, 2, 3):
+        assert g.one("chain", n).size == nq
+        assert x.one("increment", n).size == nv - 6
+        rows = len(hand.spec.ratios) + len(hand.spec.bands)
+        assert g.indices("coordination", n).size == rows
+    assert x.one("contacts").size == 6
+    assert not x.select("plane", 1) and x.select("plane", 3)  # planes at the final node only
+    # the contact digits carry no separating plane at the final node (tangent planes instead)
+    tags = {b.tag for b in x.select("plane", 3)}
+    assert not tags & {s.geometry for s in prob.surfaces}
+    assert g.indices("tangent").size > 0
+
+
+def test_selection_fixes_amplitudes_beyond_n_z_and_switches_planes_off(with_santello):
+    from pingrasp.study.solver import Solver
+
+    sc = Scenario.load("tripod").replace(n_z=4, nodes=2, non_penetration="final")
+    prob = Solver().problem(sc)
+    x0 = np.zeros(prob.n_variables)
+    b = prob.solve_bounds(prob.selection(4, "j1", "off"), x0)
+    for blk in prob.x_layout.select("increment"):
+        free = b.ubx[blk.slice] > b.lbx[blk.slice]
+        assert free[:4].all() and not free[4:].any()
+    planes = prob.x_layout.indices("plane")
+    assert np.all(b.lbx[planes] == b.ubx[planes])
+    assert np.all(np.isinf(b.lbg[prob.g_layout.indices("plane")]))
+    on = prob.solve_bounds(prob.selection(4, "j1", "final"), x0)
+    assert np.all(on.ubx[planes] > on.lbx[planes])
+    assert np.isfinite(on.lbg[prob.g_layout.indices("tangent")]).all()  # J1 alone keeps them
+    j12 = prob.solve_bounds(prob.selection(4, "j1+j2", "final"), x0)
+    assert np.all(np.isinf(j12.lbg[prob.g_layout.indices("tangent")]))  # a sphere: tangent
+
+
+class ExtraRow(Block):
+    """A block that adds one unknown and one row after the others (as a new concept would)."""
+
+    def terminal(self, c: Construction) -> None:
+        s = ca.SX.sym("s")
+        c.x.add("extra", s, -1.0, 1.0)
+        c.g.add("extra", s - 0.5 * c.q[-1][0], -np.inf, np.inf)
+
+
+class WithExtra(GraspProblem):
+    def default_blocks(self) -> tuple:
+        return super().default_blocks() + (ExtraRow(),)
+
+
+def test_adding_a_block_touches_no_other_block(hand):
+    args = (hand, Sphere, ["thumb", "index", "middle"])
+    plain, extra = GraspProblem(*args, nodes=2), WithExtra(*args, nodes=2)
+    assert extra.x_layout.blocks[:-1] == plain.x_layout.blocks
+    assert extra.g_layout.blocks[:-1] == plain.g_layout.blocks
+    assert extra.x_layout.one("extra").start == plain.n_variables
+    q0 = Scenario.load("tripod").initial_configuration(hand)
+    r, e = plain.solve(Sphere(radius=0.03), q0), extra.solve(Sphere(radius=0.03), q0)
+    assert r.converged and e.converged
+    np.testing.assert_allclose(e.x[: plain.n_variables], r.x, atol=1e-8)
