@@ -394,7 +394,7 @@ def write_md(hands, santello: Path, var_md, cap_md, ang_md, sweep_md, verdict) -
             "the hand model (no flexion at the ring and little CMC joints, a universal-joint "
             'thumb), and "a kinematically appropriate synergy matrix must be used". pingrasp '
             "therefore derives each hand's basis from that hand's own grasps "
-            "(`pingrasp/derive.py`, `pingrasp synergies derive`) and ships it as the hand's "
+            "(`pingrasp/study/derive.py`, `pingrasp synergies derive`) and ships it as the hand's "
             "default:"
         ),
         "\n".join(
