@@ -796,9 +796,9 @@ def run_sweeps(b: Bench, jobs: int, settings: dict | None, linf: bool | None) ->
             cpus.append(process_and_children_cpu() - c0)
     out = {
         "wall": Summary.of(walls), "cpu": Summary.of(cpus), "rows": len(rows),
-        "converged": sum(bool(r.get("converged")) for r in rows),
-        "solve": sum(r.get("solve_time_s") or 0.0 for r in rows),
-        "build": total_build_time(rows), "iterations": sum(r.get("iterations") or 0 for r in rows),
+        "converged": sum(bool(r.converged) for r in rows),
+        "solve": sum(r.solve_time_s or 0.0 for r in rows),
+        "build": total_build_time(rows), "iterations": sum(r.iterations or 0 for r in rows),
     }  # fmt: skip
     if jobs == 1:  # the probes only see this process
         out["analysis"], out["verification"] = probes.analysis, probes.verification

@@ -38,20 +38,20 @@ class SolverOptions:
     default ordering doubles the factor of the synergy NLP at n_z = 10).
     ``coarse_start``: a problem with N > 1 nodes and no given start first
     solves the 1-node problem and starts from that grasp, spread evenly over
-    the N nodes (see :meth:`pingrasp.nlp.problem.GraspProblem.solve`); ``warm_mu_init`` is IPOPT's
-    initial barrier parameter for a solve from such a start with planes.
+    the N nodes (see :meth:`pingrasp.nlp.problem.GraspProblem.solution`);
+    ``warm_mu_init`` is IPOPT's initial barrier parameter for a solve from such a start with planes.
     Without planes (``warm_central``) the start also carries the 1-node
     solve's multipliers over (:func:`pingrasp.nlp.start.lift_multipliers`), which
     makes it a KKT point of the N-node problem to the 1-node solve's accuracy,
     and IPOPT takes it as given (mu = 1e-16, no push into the interior): it
     stops without an iteration.  ``closure_length`` [m]: the unit of length of J1
-    in the objective J1 + J2 (see the module docstring).  In metres J1's
+    in the objective J1 + J2 (see :mod:`pingrasp.nlp.problem`).  In metres J1's
     curvature (~1 per m^2 of contact gap) is three orders below J2's (~1 / r^2
     for a contact point moving on an object of radius r), and IPOPT's Hessian
-    regularisation, set by J2, damped the closing steps: 0.06 m (a finger's
-    lever arm between a joint and its contact) halved the iterations of the
-    paper's sweep (docs/benchmarks.md, "Optimisations"); for a hand of another
-    size, scale it with the hand.
+    regularisation, set by J2, damps the closing steps; 0.06 m is a finger's
+    lever arm between a joint and its contact (docs/benchmarks.md,
+    "Optimisations", measures it); for a hand of another size, scale it with
+    the hand.
     """
 
     tol: float = 1e-10
