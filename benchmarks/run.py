@@ -202,7 +202,10 @@ def ms(s: Summary) -> str:
     return s.scaled(1e3).text()
 
 
-def verdict(ok: bool | None) -> str:
+def verdict(ok: bool | str | None) -> str:
+    """PASS / FAIL for a target, n/a where not measured; a word for a figure only reported."""
+    if isinstance(ok, str):
+        return ok
     return "n/a" if ok is None else ("PASS" if ok else "FAIL")
 
 
@@ -1450,14 +1453,15 @@ def targets(b: Bench, rep: Report, res: dict) -> None:
     pr = res["price"]
     if pr:
         add(
-            f"synergy cheaper than full at N = {pr['N']} (full / synergy > 1)",
+            f"price of the full model at N = {pr['N']} (full / synergy; a target no more for "
+            "the kinematic problem: the claim is tested in the optimal-control problem)",
             f"{pr['ratio_wall']:.2f} (CPU {pr['ratio_cpu']:.2f})"
             + (
                 f"; within the spread of the two medians (+-{pr['spread']:.0%})"
                 if abs(pr["ratio_wall"] - 1) < pr["spread"]
                 else ""
             ),
-            pr["ratio_wall"] > 1,
+            "reported",
         )
     for N in sorted(P):
         if not isinstance(P[N], dict) or 1e-12 not in P[N]:
