@@ -19,7 +19,7 @@ from .family import Family
 from .placement import PlannedGrasp
 
 
-class _GraspSolver:
+class _GraspWorker:
     """Solves planned grasps on one hand, one NLP per (object type, contacts).
 
     The NLPs come from a :class:`~pingrasp.study.cache.ProblemCache` (the full joint
@@ -65,13 +65,13 @@ class _GraspSolver:
         return out
 
 
-_WORKER: _GraspSolver | None = None
+_WORKER: _GraspWorker | None = None
 
 
 def _init_worker(urdf: str, spec: HandSpec, family: Family) -> None:
     """A worker process's start: its own hand and solver, for its lifetime."""
     global _WORKER
-    _WORKER = _GraspSolver(Hand(urdf, spec), family)
+    _WORKER = _GraspWorker(Hand(urdf, spec), family)
 
 
 def _work(group: list[PlannedGrasp]) -> list[dict]:
@@ -112,9 +112,9 @@ def solve_grasps(
             progress(len(outcomes), total, o)
 
     if jobs <= 1 or total <= 1:
-        solver = _GraspSolver(hand, family)
+        worker = _GraspWorker(hand, family)
         for g in planned:
-            done(solver.solve(g))
+            done(worker.solve(g))
     else:
         groups: dict[tuple, list[PlannedGrasp]] = {}
         for g in planned:
