@@ -42,3 +42,45 @@ def test_penetration_is_reported(hand):
     assert rep["max_penetration"] == pytest.approx(0.002, abs=1e-6)
     assert "middle_distal" in rep["penetrating_links"]
     assert rep["max_contact_gap"] == 0.0
+
+
+def test_the_contact_distance_is_signed(hand):
+    """A contact digit 2 mm inside the object: its gap is -2 mm, not 0 (issue 14, item 6)."""
+    q, s, M = _straight_hand_surface(hand, "middle")
+    obj = Sphere(position=M.translation + M.rotation[:, 1] * (s.radius + 0.01 - 0.002), radius=0.01)
+    rep = verify_grasp(hand, q, obj, ["middle_distal"])
+    assert rep["max_contact_distance"] == pytest.approx(-0.002, abs=1e-6)
+    assert rep["contact_gaps"]["middle_distal"] == pytest.approx(-0.002, abs=1e-6)
+    assert rep["max_contact_gap"] == 0.0  # the separation (the sweep tables' column)
+    # an open contact: the signed distance and the separation agree
+    q, s, M = _straight_hand_surface(hand, "index")
+    obj = Sphere(position=M.translation + M.rotation[:, 1] * (s.radius + 0.015), radius=0.01)
+    rep = verify_grasp(hand, q, obj, ["index_distal"])
+    assert rep["max_contact_distance"] == pytest.approx(0.005, abs=1e-9)
+    assert rep["max_contact_gap"] == rep["max_contact_distance"]
+
+
+def test_a_shape_coal_cannot_measure_is_never_clear(hand, monkeypatch):
+    """EPA and the collision fallback failing (NaN) left the link at +inf: 'far away'."""
+    import pingrasp.analysis.verify as verify
+
+    q, s, M = _straight_hand_surface(hand, "middle")
+    obj = Sphere(position=M.translation + M.rotation[:, 1] * (s.radius + 0.008), radius=0.01)
+    real, thumb = verify.signed_distance, hand.surface("thumb")  # the only such cylinder
+
+    def flaky(shape1, tf1, shape2, tf2):
+        if type(shape1).__name__ == "Cylinder" and (shape1.radius, shape1.halfLength) == (
+            pytest.approx(thumb.radius),
+            pytest.approx(thumb.half_length),
+        ):
+            return float("nan")
+        return real(shape1, tf1, shape2, tf2)
+
+    monkeypatch.setattr(verify, "signed_distance", flaky)
+    dist = link_distances(hand, q, obj)
+    assert np.isnan(dist["thumb_distal"])
+    rep = verify_grasp(hand, q, obj, ["middle_distal", "thumb_distal"])
+    assert rep["unmeasured_links"] == ["thumb_distal"]
+    assert set(rep["contact_gaps"]) == {"middle_distal"}  # measured contacts only
+    assert rep["max_penetration"] == pytest.approx(0.002, abs=1e-6)
+    assert np.isfinite(rep["min_distance"])

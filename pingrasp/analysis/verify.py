@@ -4,11 +4,21 @@ The NLP knows the contact points only through its own closed-form surfaces;
 this check uses coal's GJK/EPA on the collision geometry that Pinocchio loaded
 from the URDF, so a mistake in either shows up as a disagreement.
 
-* contact gap: the separation max(0, d) of each contact link's shape from the
-  object, d the signed distance (0 when the contact is closed; a digit that
-  penetrates also has gap 0 and shows in the penetration instead);
+* contact distance: coal's signed distance d of each contact link's shape from the
+  object (``contact_gaps``), and ``max_contact_distance``, the largest of them,
+  signed: positive when some contact is open by that much, negative when every
+  contact digit is inside the object (a J1-only grasp whose fingertips sink 12 mm
+  in has about -0.012), 0 when the contacts are closed;
+* ``max_contact_gap``: the separation max(0, max_contact_distance) (0 when the
+  contacts are closed and also when they penetrate), the sweep tables' column;
+  show the signed value to people, it does not hide a penetrating digit;
 * penetration: minus the smallest signed distance over every hand link
   (0 when nothing penetrates).  Units: metres.
+
+A distance coal cannot compute is NaN; such links are listed in
+``unmeasured_links`` (a check of the grasp must not read them as clear).  A mesh
+(BVH) is a surface to coal: an object wholly inside a link's mesh reads as a
+positive distance to its nearest triangle.
 """
 
 from __future__ import annotations
@@ -60,21 +70,27 @@ def link_distances(hand: Hand, q: np.ndarray, obj: GraspObject) -> dict[str, flo
         M = gdata.oMg[k]
         d = signed_distance(g.geometry, coal.Transform3s(M.rotation, M.translation), oshape, otf)
         link = model.frames[g.parentFrame].name
-        out[link] = min(out.get(link, np.inf), float(d))
+        # a shape coal cannot measure (NaN) makes its link unmeasured, never clear
+        prev = out.get(link, np.inf)
+        out[link] = float("nan") if np.isnan(prev) or np.isnan(d) else min(prev, float(d))
     return out
 
 
 def verify_grasp(hand: Hand, q: np.ndarray, obj: GraspObject, contact_links: list[str]) -> dict:
     """The coal report stored with every result (see module docstring)."""
     dist = link_distances(hand, q, obj)
-    gaps = {link: dist[link] for link in contact_links if link in dist}
-    worst = min(dist, key=dist.get)
+    measured = {link: d for link, d in dist.items() if np.isfinite(d)}
+    gaps = {link: measured[link] for link in contact_links if link in measured}
+    worst = min(measured, key=measured.get) if measured else None
+    largest = float(max(gaps.values())) if gaps else None
     return {
         "contact_gaps": gaps,
+        "max_contact_distance": largest,
         "max_contact_gap": float(max(max(v, 0.0) for v in gaps.values())) if gaps else None,
         "link_distances": dist,
-        "min_distance": float(dist[worst]),
+        "min_distance": None if worst is None else float(dist[worst]),
         "min_distance_link": worst,
-        "max_penetration": float(max(0.0, -dist[worst])),
+        "max_penetration": None if worst is None else float(max(0.0, -dist[worst])),
         "penetrating_links": sorted(k for k, v in dist.items() if v < -1e-6),
+        "unmeasured_links": sorted(k for k, v in dist.items() if not np.isfinite(v)),
     }
