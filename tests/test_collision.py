@@ -5,13 +5,20 @@ Acceptance: with non-interpenetration on, tripod and prismatic grasps converge
 reports a maximum penetration <= 1e-4 m over every link.
 """
 
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
 
 from pingrasp.model.hand import Hand
 from pingrasp.model.objects import Box, Capsule, Cylinder, Sphere, rotation_from_rpy
-from pingrasp.nlp.blocks.planes import PENETRATION_TOLERANCE, SeparationConstraints, hand_primitives
+from pingrasp.nlp.blocks.planes import (
+    PENETRATION_TOLERANCE,
+    SeparationConstraints,
+    hand_primitives,
+    skipped_shapes,
+)
 from pingrasp.study.scenario import Scenario
 
 RNG = np.random.default_rng(11)
@@ -79,6 +86,7 @@ def test_contact_links_can_be_excluded():
     assert "index_distal" not in {p.link for p in sep.primitives}
     assert sep.n_variables == 4 * 15
     assert sep.tolerance == PENETRATION_TOLERANCE
+    assert sep.unconstrained_links == ("index_distal",)  # no plane: named in the result
 
 
 @pytest.mark.parametrize("grasp", ["tripod", "prismatic"])
@@ -107,3 +115,77 @@ def test_the_paper_problem_penetrates_where_the_constrained_one_does_not(solver,
     assert free.converged and free.verification["max_penetration"] > 1e-3
     held = solver.solve(sc.replace(non_penetration="final"))
     assert held.converged and held.verification["max_penetration"] <= 1e-4
+
+
+# -- links the planes cannot bound (issue 14, item 6) --------------------------------------------
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def box_stl(path: Path, size) -> None:
+    """An ASCII STL of a box of ``size`` [m] centred on the origin (12 triangles)."""
+    h = np.asarray(size, dtype=float) / 2
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+    faces = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    lines = ["solid box"]
+    for a, b, c, d in faces:
+        for tri in ((a, b, c), (a, c, d)):
+            p = corners[list(tri)]
+            n = np.cross(p[1] - p[0], p[2] - p[0])
+            if np.dot(n, p.mean(axis=0)) < 0:  # outward
+                p, n = p[::-1], -n
+            n /= np.linalg.norm(n)
+            lines += [f"facet normal {n[0]:g} {n[1]:g} {n[2]:g}", "outer loop"]
+            lines += [f"vertex {x:.6g} {y:.6g} {z:.6g}" for x, y, z in p]
+            lines += ["endloop", "endfacet"]
+    path.write_text("\n".join(lines + ["endsolid box", ""]))
+
+
+def mesh_palm_hand(folder: Path) -> Path:
+    """The human hand with its palm's collision box given as a mesh; returns its spec (no
+    default synergy basis: the full-joint model)."""
+    urdf = (REPO / "urdf" / "hand.urdf").read_text()
+    box = '<box size="0.082 0.1 0.026" />'
+    assert urdf.count(box) == 2  # the palm's visual and collision
+    start = urdf.index(box, urdf.index("<collision>"))
+    mesh = f'<mesh filename="{folder / "palm.stl"}" />'
+    (folder / "mesh_hand.urdf").write_text(urdf[:start] + mesh + urdf[start + len(box) :])
+    box_stl(folder / "palm.stl", (0.082, 0.1, 0.026))
+    spec = (REPO / "urdf" / "hand.toml").read_text()
+    spec = spec.replace('urdf = "hand.urdf"', f'urdf = "{folder / "mesh_hand.urdf"}"')
+    spec = spec.replace('[synergies]\ndefault = "hand.synergies.csv"\n', "")
+    (folder / "mesh_hand.toml").write_text(spec)
+    return folder / "mesh_hand.toml"
+
+
+@pytest.fixture(scope="module")
+def mesh_hand(tmp_path_factory) -> Path:
+    return mesh_palm_hand(tmp_path_factory.mktemp("mesh_hand"))
+
+
+def test_mesh_shapes_get_no_plane_and_are_listed(mesh_hand):
+    hand = Hand(str(mesh_hand))
+    assert [link for _, _, link in skipped_shapes(hand)] == ["palm"]
+    sep = SeparationConstraints(hand, Sphere)
+    assert sep.unconstrained_links == ("palm",)
+    assert "palm" not in {p.link for p in sep.primitives}
+    assert SeparationConstraints(Hand("hand"), Sphere).unconstrained_links == ()
+
+
+def test_a_constrained_solve_names_its_unconstrained_links(mesh_hand):
+    """The palm (a mesh) has no plane: the result and the summary say so, and coal checks it."""
+    from pingrasp.cli.format import format_summary
+    from pingrasp.study.solver import Solver
+
+    sc = Scenario.load("tripod").replace(
+        hand=str(mesh_hand), model="full", nodes=2, non_penetration="final"
+    )
+    r = Solver().solve(sc)
+    assert r.info["unconstrained_links"] == ["palm"]
+    assert np.isfinite(r.verification["link_distances"]["palm"])  # coal measures the mesh
+    assert r.info["coal_check"]["applied"]
+    assert r.converged == (r.info["nlp_converged"] and r.info["coal_check"]["passed"])
+    assert "  unconstrained    palm (no separating plane" in format_summary(r, "tripod")
+    off = Solver().solve(sc.replace(non_penetration="off"))
+    assert "unconstrained_links" not in off.info
+    assert "unconstrained" not in format_summary(off, "tripod")

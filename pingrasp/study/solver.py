@@ -8,6 +8,24 @@ returned complete: the result carries coal's verification and the scenario's
 settings (``info["scenario"]``).  The synergy matrix a scenario reads is
 :meth:`Scenario.synergy_source <pingrasp.study.scenario.Scenario.synergy_source>`,
 the one resolution of every entry point.
+
+The verdict (defined here, in :func:`verified`, and nowhere else)
+-----------------------------------------------------------------
+A result from the :class:`Solver` has ``converged`` = the NLP's verdict (J1 <= 1e-12
+m^2, for J1 + J2 also |J2| <= 1e-10, every constraint held to 1e-8) AND, when
+non-interpenetration is on (``non_penetration`` "final" or "all"), coal's check of
+the final posture: no hand link deeper in the object than
+:data:`COAL_PENETRATION_TOL`, no contact link farther from it than
+:data:`COAL_GAP_TOL`, every link measured.  With non-interpenetration off (the
+paper's problem, whose digits may sink in) ``converged`` is the NLP's verdict and
+coal's distances are reported, not judged.  ``info`` says how the verdict was made:
+
+* ``info["nlp_converged"]``: the NLP's verdict alone;
+* ``info["coal_check"]``: ``applied`` (constraints on), ``passed`` (None when not
+  applied), the two tolerances [m] and ``failures``, one sentence each;
+* ``info["unconstrained_links"]`` (constraints on): the links with collision
+  geometry that no separating plane keeps out of the object (meshes:
+  :func:`~pingrasp.nlp.blocks.planes.skipped_shapes`); coal still measures them.
 """
 
 from __future__ import annotations
@@ -19,12 +37,70 @@ import numpy as np
 
 from ..analysis.verify import verify_grasp
 from ..model.hand import Hand
-from ..modes import HandModel
+from ..model.objects import GraspObject
+from ..modes import HandModel, Planes
+from ..nlp.blocks.planes import PENETRATION_TOLERANCE
 from ..nlp.problem import GraspProblem
 from ..result import GraspResult
 from ..synergies import MappedSynergies
 from .cache import ProblemCache
 from .scenario import Scenario
+
+#: Deepest penetration [m] coal may find in a grasp solved with non-interpenetration on.
+#: The planes let a shape overlap the object by PENETRATION_TOLERANCE (1e-6 m) and bound
+#: cylinders by capsules; ten times that is a disagreement between the NLP and coal.
+COAL_PENETRATION_TOL = 10 * PENETRATION_TOLERANCE
+#: Largest gap [m] coal may find between a contact link and the object (constraints on).
+#: J1 <= 1e-12 m^2 puts every contact point within 1e-6 m of the object; coal's
+#: distance of the link's own shape agrees with it to far less (the committed sweeps:
+#: at most 2.1e-7 m), so a gap above 1e-5 m says the contact is open.
+COAL_GAP_TOL = 1e-5
+
+
+def coal_check(verification: dict, applied: bool) -> dict:
+    """Whether coal's ``verification`` passes the constrained grasp's tolerances.
+
+    ``applied`` False (non-interpenetration off): nothing is judged, ``passed`` is None.
+    """
+    out = {"applied": bool(applied), "passed": None, "penetration_tol_m": COAL_PENETRATION_TOL,
+           "gap_tol_m": COAL_GAP_TOL, "failures": []}  # fmt: skip
+    if not applied:
+        return out
+    failures = out["failures"]
+    pen = verification.get("max_penetration")
+    if pen is not None and pen > COAL_PENETRATION_TOL:
+        failures.append(
+            f"penetration {pen:.3e} m > {COAL_PENETRATION_TOL:g} m "
+            f"(deepest: {verification.get('min_distance_link')})"
+        )
+    gap = verification.get("max_contact_distance")
+    if gap is not None and gap > COAL_GAP_TOL:
+        opened = sorted(k for k, d in verification.get("contact_gaps", {}).items()
+                        if d > COAL_GAP_TOL)  # fmt: skip
+        failures.append(f"contact gap {gap:.3e} m > {COAL_GAP_TOL:g} m ({', '.join(opened)})")
+    unmeasured = verification.get("unmeasured_links") or []
+    if unmeasured or pen is None:
+        failures.append(f"coal could not measure {', '.join(unmeasured) or 'any link'}")
+    out["passed"] = not failures
+    return out
+
+
+def verified(prob: GraspProblem, result: GraspResult, obj: GraspObject, **info) -> GraspResult:
+    """``result`` checked with coal, with the verdict of the module docstring; ``info``
+    is added to the result's ``info``."""
+    verification = verify_grasp(prob.hand, result.q_final, obj, prob.contact_links)
+    planes = Planes.parse(result.info.get("non_penetration", Planes.OFF))
+    check = coal_check(verification, planes is not Planes.OFF)
+    extra = {"nlp_converged": bool(result.converged), "coal_check": check}
+    if check["applied"]:
+        sep = prob.separation
+        extra["unconstrained_links"] = [] if sep is None else list(sep.unconstrained_links)
+    return dataclasses.replace(
+        result,
+        converged=bool(result.converged) and check["passed"] is not False,
+        verification=verification,
+        info={**result.info, **extra, **info},
+    )
 
 
 class Solver:
@@ -78,18 +154,15 @@ class Solver:
         )  # fmt: skip
 
     def solve(self, sc: Scenario, x0: np.ndarray | None = None) -> GraspResult:
-        """Solve one scenario; the result carries coal's check and the scenario's settings."""
+        """Solve one scenario; the result carries coal's check, the verdict of the module
+        docstring and the scenario's settings."""
         prob = self.problem(sc)
         obj = sc.make_object()
         q0 = sc.initial_configuration(prob.hand, prob.synergies)
         result = prob.solve(
             obj, q0, x0=x0, n_z=sc.n_z, objective=sc.objective, non_penetration=sc.non_penetration
         )
-        return dataclasses.replace(
-            result,
-            verification=verify_grasp(prob.hand, result.q_final, obj, prob.contact_links),
-            info={**result.info, "scenario": sc.to_dict()},
-        )
+        return verified(prob, result, obj, scenario=sc.to_dict())
 
 
 def solve(scenario: str | Path | Scenario, **overrides) -> GraspResult:
@@ -100,4 +173,4 @@ def solve(scenario: str | Path | Scenario, **overrides) -> GraspResult:
     return Solver().solve(sc)
 
 
-__all__ = ["Solver", "solve"]
+__all__ = ["COAL_GAP_TOL", "COAL_PENETRATION_TOL", "Solver", "coal_check", "solve", "verified"]

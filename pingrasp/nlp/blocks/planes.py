@@ -55,8 +55,28 @@ class HandPrimitive:
     exact: bool  # False where the support bounds the shape (cylinder -> capsule)
 
 
+#: the collision shapes a separating plane can bound (coal's class names); any other
+#: shape (a mesh, a convex hull, ...) has no plane: see :func:`skipped_shapes`
+PRIMITIVE_KINDS = ("Cylinder", "Capsule", "Sphere", "Box")
+
+
+def skipped_shapes(hand: Hand) -> list[tuple[str, str, str]]:
+    """(shape, coal class, link) of every collision shape that gets no separating plane.
+
+    With non-interpenetration on, these links are not kept out of the object by the NLP;
+    only coal's check (:mod:`pingrasp.analysis.verify`) sees them.
+    """
+    model = hand.model
+    return [
+        (g.name, type(g.geometry).__name__, model.frames[g.parentFrame].name)
+        for g in hand.collision_model.geometryObjects
+        if type(g.geometry).__name__ not in PRIMITIVE_KINDS
+    ]
+
+
 def hand_primitives(hand: Hand) -> list[HandPrimitive]:
-    """The hand's collision geometry as primitives; meshes are skipped with a warning."""
+    """The hand's collision geometry as primitives; meshes are skipped with a warning
+    (:func:`skipped_shapes` lists them)."""
     out = []
     model = hand.model
     for g in hand.collision_model.geometryObjects:
@@ -115,6 +135,10 @@ class SeparationConstraints:
         self.object_type = object_type
         self.primitives = [p for p in hand_primitives(hand) if p.link not in exclude]
         self.excluded = tuple(exclude)
+        #: links with a collision shape but no separating plane (meshes, ``exclude``)
+        self.unconstrained_links = tuple(
+            sorted({link for _, _, link in skipped_shapes(hand)} | set(exclude))
+        )
         self.tolerance = float(tolerance)
 
     @property
