@@ -438,3 +438,260 @@ def test_sweep_bad_grasp(capsys, tmp_path):
 def test_sweep_bad_options(capsys, argv):
     assert main(["sweep", *argv]) == 2
     one_line_error(capsys, argv[0])
+
+
+# -- outputs checked before the work starts (issue 14, item 2) -----------------------------------
+
+
+@pytest.fixture
+def no_solve(monkeypatch):
+    """Any solve or sweep row fails the test: the outputs must be refused before."""
+    from pingrasp.study.solver import Solver
+
+    def solve(*args, **kwargs):
+        raise AssertionError("solved before the outputs were checked")
+
+    monkeypatch.setattr(Solver, "solve", solve)
+
+
+@pytest.fixture
+def read_only(monkeypatch, tmp_path):
+    """A folder in which no file can be created (a real chmod 555 when not root; as root,
+    which may write anywhere, creating a file in it fails as it would for a user)."""
+    import tempfile
+
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    if os.geteuid() != 0:
+        folder.chmod(0o555)
+        yield folder
+        folder.chmod(0o755)
+        return
+    real = tempfile.mkstemp
+
+    def mkstemp(*args, dir=None, **kwargs):
+        if dir is not None and Path(dir).resolve().is_relative_to(folder.resolve()):
+            raise PermissionError(13, "Permission denied", str(dir))
+        return real(*args, dir=dir, **kwargs)
+
+    monkeypatch.setattr(tempfile, "mkstemp", mkstemp)
+    yield folder
+
+
+def test_solve_out_is_a_file(capsys, tmp_path, no_solve):
+    (tmp_path / "results.txt").write_text("")
+    assert main(["solve", "tripod", "--full", "--out", str(tmp_path / "results.txt")]) == 2
+    one_line_error(capsys, "--out", "results.txt", "exists and is not a folder")
+
+
+def test_solve_out_below_dev_null(capsys, no_solve):
+    assert main(["solve", "tripod", "--full", "--out", "/dev/null/results"]) == 2
+    one_line_error(capsys, "--out /dev/null/results", "/dev/null exists and is not a folder")
+
+
+def test_solve_out_read_only(capsys, read_only, no_solve):
+    assert main(["solve", "tripod", "--full", "--out", str(read_only / "sub")]) == 2
+    line = one_line_error(capsys, "--out", str(read_only / "sub"), "cannot write in")
+    assert "Permission denied" in line
+    assert not (read_only / "sub").exists()
+
+
+@pytest.mark.parametrize("option", ["--html", "--png"])
+def test_solve_exports_that_cannot_be_written(capsys, tmp_path, read_only, no_solve, option):
+    module = "pingrasp.viz.html" if option == "--html" else "pingrasp.viz.figures"
+    if not has_module(module):
+        pytest.skip(f"{module} is not installed")
+    out = ["--out", str(tmp_path / "out")]
+    cases = [
+        (read_only / "scene", "cannot write in"),  # a read-only folder
+        (tmp_path, "is a folder, not a file"),  # a folder
+        (Path("/dev/null/scene"), "/dev/null exists and is not a folder"),
+    ]
+    for path, why in cases:
+        assert main(["solve", "tripod", "--full", *out, option, str(path)]) == 2
+        one_line_error(capsys, option, str(path), why)
+    assert not (tmp_path / "out").exists()
+
+
+def test_show_export_that_cannot_be_written(capsys, saved, read_only):
+    if not has_module("pingrasp.viz.html"):
+        pytest.skip("pingrasp.viz.html is not installed")
+    assert main(["show", str(saved), "--html", str(read_only / "scene.html")]) == 2
+    one_line_error(capsys, "--html", "scene.html", "cannot write in")
+
+
+def test_a_file_that_fails_after_the_checks_is_one_line(capsys, saved, monkeypatch, tmp_path):
+    """An OSError naming a file, found only when writing (the disk filled, a folder removed
+    meanwhile): one line, exit 2, not a traceback."""
+    viz = pytest.importorskip("pingrasp.viz.html")
+    target = tmp_path / "scene.html"
+
+    def export_html(*args, **kwargs):
+        raise PermissionError(13, "Permission denied", str(target))
+
+    monkeypatch.setattr(viz, "export_html", export_html)
+    assert main(["show", str(saved), "--html", str(target)]) == 2
+    one_line_error(capsys, str(target), "Permission denied")
+
+
+@pytest.mark.parametrize("where", ["file", "dev_null", "read_only", "rows_a_file"])
+def test_sweep_out_that_cannot_be_written(capsys, tmp_path, read_only, no_solve, where):
+    pytest.importorskip("pingrasp.study.sweep")
+    (tmp_path / "f").write_text("")
+    (tmp_path / "old" / "rows").parent.mkdir()
+    (tmp_path / "old" / "rows").write_text("")
+    out, why = {
+        "file": (tmp_path / "f", "exists and is not a folder"),
+        "dev_null": (Path("/dev/null/sweep"), "/dev/null exists and is not a folder"),
+        "read_only": (read_only, "cannot write in"),
+        "rows_a_file": (tmp_path / "old", "rows exists and is not a folder"),
+    }[where]
+    argv = ["sweep", "--grasps", "tripod", "--n-z", "--objectives", "j1", "--out", str(out)]
+    assert main(argv) == 2
+    one_line_error(capsys, "--out", str(out), why)
+
+
+def test_derive_out_that_cannot_be_written(capsys, read_only, monkeypatch):
+    import pingrasp.study.derive as derive
+
+    def never(*args, **kwargs):
+        raise AssertionError("derived before the output was checked")
+
+    monkeypatch.setattr(derive, "derive_synergies", never)
+    argv = ["synergies", "derive", "--hand", "hand", "--out", str(read_only / "b.csv")]
+    assert main(argv) == 2
+    one_line_error(capsys, "--out", "b.csv", "cannot write in")
+
+
+# -- verdicts and the summary (issue 14, item 6) -------------------------------------------------
+
+
+def with_coal(result, **changes):
+    import dataclasses
+
+    return dataclasses.replace(result, **changes)
+
+
+def test_the_summary_shows_a_negative_gap(saved):
+    """A J1-only grasp whose fingertips are 12 mm inside: its gap reads -1.2e-02, not 0."""
+    from pingrasp.cli.format import format_summary
+    from pingrasp.result import GraspResult
+
+    r = GraspResult.load(saved)
+    gaps = {"thumb_distal": -0.012, "index_distal": -0.0125, "middle_distal": -0.013}
+    v = {**r.verification, "contact_gaps": gaps, "max_contact_distance": -0.012,
+         "max_contact_gap": 0.0, "max_penetration": 0.013}  # fmt: skip
+    text = format_summary(with_coal(r, verification=v))
+    assert "  contact gap      -1.200e-02 m (coal, signed" in text
+    # a result saved before max_contact_distance was stored: from its signed contact_gaps
+    del v["max_contact_distance"]
+    assert "  contact gap      -1.200e-02 m" in format_summary(with_coal(r, verification=v))
+
+
+def test_the_summary_says_why_a_converged_nlp_is_not_a_grasp(saved):
+    from pingrasp.cli.format import format_summary
+    from pingrasp.result import GraspResult
+
+    r = GraspResult.load(saved)
+    check = {"applied": True, "passed": False, "penetration_tol_m": 1e-5, "gap_tol_m": 1e-5,
+             "failures": ["penetration 1.600e-03 m > 1e-05 m (deepest: palm)"]}  # fmt: skip
+    info = {**r.info, "nlp_converged": True, "coal_check": check, "unconstrained_links": ["palm"]}
+    text = format_summary(with_coal(r, converged=False, info=info))
+    assert "  converged        NO (the NLP converged; coal's check failed)" in text
+    assert "  coal check       FAILED: penetration 1.600e-03 m > 1e-05 m (deepest: palm)" in text
+    assert "  unconstrained    palm (no separating plane" in text
+    passed = {**check, "passed": True, "failures": []}
+    info = {**info, "coal_check": passed, "unconstrained_links": []}
+    text = format_summary(with_coal(r, info=info))
+    assert "  converged        yes" in text
+    assert "  coal check       passed (penetration <= 1e-05 m, contact gaps <= 1e-05 m)" in text
+    assert "unconstrained" not in text
+
+
+def test_solve_failing_coal_check_exits_1(capsys, monkeypatch, tmp_path):
+    import pingrasp.study.solver as solver_module
+
+    real = solver_module.verify_grasp
+
+    def deeper(*args):
+        v = real(*args)
+        return {**v, "max_penetration": 1.6e-3, "min_distance_link": "palm"}
+
+    monkeypatch.setattr(solver_module, "verify_grasp", deeper)
+    argv = ["solve", "tripod", "--full", "--nodes", "2", "--non-penetration", "final"]
+    assert main([*argv, "--out", str(tmp_path)]) == 1
+    cap = capsys.readouterr()
+    assert "converged        NO (the NLP converged; coal's check failed)" in cap.out
+    assert "coal check       FAILED: penetration 1.600e-03 m" in cap.out
+    assert "the solve converged, but coal's check of the grasp failed: penetration" in cap.err
+    assert (tmp_path / "tripod_full_all_j1+j2.json").is_file()  # the result is still saved
+
+
+# -- exit codes of every command (docs/cli.md: 0, 1, 2, 130) -------------------------------------
+
+
+def interrupt(*args, **kwargs):
+    raise KeyboardInterrupt
+
+
+@pytest.mark.parametrize(
+    "command, module, name",
+    [
+        (["solve", "tripod", "--full"], "pingrasp.study.solver", "Solver.solve"),
+        (["sweep", "--grasps", "tripod", "--n-z"], "pingrasp.study.sweep", "run_sweep"),
+        (["show", "SAVED"], "pingrasp.result", "GraspResult.load"),
+        (["analyse", "SAVED"], "pingrasp.analysis.grasp", "analyse_result"),
+        (["check-hand", "hand"], "pingrasp.model.diagnose", "check_hand"),
+        (
+            ["synergies", "derive", "--hand", "hand", "--out", "OUT"],
+            "pingrasp.study.derive",
+            "derive_synergies",
+        ),
+    ],  # fmt: skip
+)
+def test_every_command_exits_130_when_interrupted(
+    capsys, monkeypatch, tmp_path, saved, command, module, name
+):
+    target = importlib.import_module(module)
+    *owner, attr = name.split(".")
+    for part in owner:
+        target = getattr(target, part)
+    monkeypatch.setattr(target, attr, interrupt)
+    monkeypatch.chdir(tmp_path)
+    argv = [str(saved) if a == "SAVED" else str(tmp_path / "b.csv") if a == "OUT" else a
+            for a in command]  # fmt: skip
+    assert main(argv) == 130
+    assert capsys.readouterr().err.strip() == "pingrasp: interrupted"
+
+
+def test_analyse_that_cannot_answer_exits_1(capsys, monkeypatch, saved):
+    import pingrasp.analysis.grasp as grasp
+    from pingrasp.analysis.quality import AnalysisError
+
+    def fails(*args, **kwargs):
+        raise AnalysisError("the hull and the linear program disagree on force closure\nmore")
+
+    monkeypatch.setattr(grasp, "analyse_result", fails)
+    assert main(["analyse", str(saved)]) == 1
+    cap = capsys.readouterr()
+    assert cap.out == ""  # no numbers that could be read as an answer
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 1
+    assert lines[0] == (
+        f"pingrasp: error: {saved}: the grasp analysis cannot answer: the hull and the "
+        "linear program disagree on force closure"
+    )
+
+
+def test_sweep_with_a_row_that_raises_exits_1(capsys, monkeypatch, tmp_path):
+    pytest.importorskip("pingrasp.study.sweep")
+    from pingrasp.study.solver import Solver
+
+    def bug(*args, **kwargs):
+        raise RuntimeError("a row's bug")
+
+    monkeypatch.setattr(Solver, "solve", bug)
+    argv = ["sweep", "--grasps", "tripod", "--n-z", "--objectives", "j1", "--out", str(tmp_path)]
+    assert main(argv) == 1
+    out = capsys.readouterr().out
+    assert "1 raised an error" in out and "error in tripod" in out

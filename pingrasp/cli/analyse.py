@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
-from .common import EXIT_OK, UserError, load_result
+import sys
+
+from .common import EXIT_FAILED, EXIT_OK, UserError, load_result
 
 
 def run(args) -> int:
+    """Exit 0 when the analysis answers (in force closure or not), 1 when it cannot
+    (:class:`~pingrasp.analysis.quality.AnalysisError`: one line, no numbers printed)."""
     from ..analysis.grasp import analyse_result
+    from ..analysis.quality import AnalysisError
 
     result = load_result(args.result)
     if result.contact_points is None or result.contact_normals is None:
@@ -15,9 +20,21 @@ def run(args) -> int:
     # stores each finger surface's OUTWARD normal at its contact point: pointing away from
     # the finger, that is into the object (J2 = 0 when it points at the centre), so it is
     # used as it is (pingrasp.analysis.grasp.analyse_result, shared with the sweep's tables).
-    a = analyse_result(
-        result, mu=args.mu, m=args.edges, normals=args.normals, compute_linf=not args.no_linf
-    )
+    try:
+        a = analyse_result(
+            result, mu=args.mu, m=args.edges, normals=args.normals, compute_linf=not args.no_linf
+        )
+    except AnalysisError as exc:
+        first = (str(exc) or type(exc).__name__).splitlines()[0]
+        print(f"pingrasp: error: {args.result}: the grasp analysis cannot answer: {first}",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_FAILED
+    print_analysis(args, result, a)
+    return EXIT_OK
+
+
+def print_analysis(args, result, a: dict) -> None:
+    """The analysis as ``analyse`` prints it."""
     names = ", ".join(result.contacts)
     print(f"{args.result}: {a['n_contacts']} contacts ({names}) on a {a['object']}")
     print(
@@ -41,4 +58,3 @@ def run(args) -> int:
     print(f"  GWS volume L1    {a['gws_volume_l1']:.4g} N^6")
     if linf:
         print(f"  GWS volume Linf  {a['gws_volume_linf']:.4g} N^6")
-    return EXIT_OK

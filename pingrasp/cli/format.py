@@ -41,22 +41,62 @@ def format_summary(result, title: str | None = None) -> str:
         f"{head}{model}, objective {result.objective}, N = {result.nodes} nodes, "
         f"hand '{result.hand}'",
         f"  status           {result.status} (IPOPT)",
-        f"  converged        {'yes' if result.converged else 'NO'}",
+        f"  converged        {verdict(result)}",
         f"  J1               {sci(result.J1, 'm^2')}",
         f"  J2               {sci(result.J2)}",
         f"  iterations       {result.iterations}",
         f"  solve time       {result.solve_time:.3f} s",
         f"  build time       {result.build_time:.3f} s (NLP, once per structure)",
     ]
-    v = result.verification or {}
+    return "\n".join(lines + coal_lines(result))
+
+
+def verdict(result) -> str:
+    """``yes``, ``NO``, or ``NO`` with why when the NLP converged but coal's check failed."""
+    if result.converged:
+        return "yes"
+    info = result.info or {}
+    if info.get("nlp_converged") and (info.get("coal_check") or {}).get("passed") is False:
+        return "NO (the NLP converged; coal's check failed)"
+    return "NO"
+
+
+def max_contact_distance(v: dict):
+    """coal's largest signed distance [m] of a contact link (results saved before it was
+    stored: from their signed ``contact_gaps``)."""
+    if v.get("max_contact_distance") is not None:
+        return v["max_contact_distance"]
+    gaps = [d for d in (v.get("contact_gaps") or {}).values() if d is not None and math.isfinite(d)]
+    return max(gaps) if gaps else v.get("max_contact_gap")
+
+
+def coal_lines(result) -> list[str]:
+    """coal's distances (signed), its check of a constrained grasp, the unconstrained links."""
+    v, info = result.verification or {}, result.info or {}
+    lines = []
     if v:
-        lines.append(
-            f"  contact gap      {sci(v.get('max_contact_gap'), 'm')} "
-            "(coal, largest over the contact links)"
-        )
         pen = v.get("penetrating_links") or []
-        lines.append(
+        lines += [
+            f"  contact gap      {sci(max_contact_distance(v), 'm')} "
+            "(coal, signed: largest over the contact links, < 0 inside the object)",
             f"  max penetration  {sci(v.get('max_penetration'), 'm')} "
-            f"(coal, all links; penetrating: {listing(pen, 6)})"
+            f"(coal, all links; penetrating: {listing(pen, 6)})",
+        ]
+        if v.get("unmeasured_links"):
+            lines.append(f"  not measured     {listing(v['unmeasured_links'], 6)} (coal failed)")
+    check = info.get("coal_check") or {}
+    if check.get("applied"):
+        if check.get("passed"):
+            state = (
+                f"passed (penetration <= {check['penetration_tol_m']:g} m, "
+                f"contact gaps <= {check['gap_tol_m']:g} m)"
+            )
+        else:
+            state = "FAILED: " + "; ".join(check.get("failures") or ["?"])
+        lines.append(f"  coal check       {state}")
+    if info.get("unconstrained_links"):
+        lines.append(
+            f"  unconstrained    {listing(info['unconstrained_links'], 6)} "
+            "(no separating plane for their mesh geometry; coal's check sees only its surface)"
         )
-    return "\n".join(lines)
+    return lines

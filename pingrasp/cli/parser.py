@@ -69,7 +69,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Synergy solves need a synergy matrix: --synergy-file FILE, the scenario's "
         "synergy_file, $PINGRASP_SYNERGIES (e.g. Santello's, from SynGrasp), or else the "
         "hand's default basis (its spec's [synergies] default; pingrasp's hands ship one). "
-        "Exit codes: 0 ok, 1 not converged / problems found, 2 user error.",
+        "Exit codes: 0 ok, 1 not converged / problems found / a sweep row raised / the "
+        "analysis cannot answer, 2 user error, 130 interrupted.",
     )
     parser.add_argument("--version", action="version", version=f"pingrasp {__version__}")
     parser.add_argument(
@@ -101,10 +102,12 @@ def add_solve(sub) -> None:
         description="Solve one grasp scenario with IPOPT, check it with coal, save "
         "DIR/<scenario>_<model>_<n_z>_<objective>.json and .npz (n_z is 'all' for the "
         "full-joint model) and print a summary: IPOPT status, converged (J1 <= 1e-12 m^2 and, "
-        "for j1+j2, |J2| <= 1e-10), J1 [m^2], J2 [-], iterations, solve and build time [s], "
-        "coal's contact gap and penetration [m].",
-        epilog="Exit codes: 0 converged, 1 solved but not converged, 2 user error "
-        "(e.g. no synergy matrix: give one, or use --full).",
+        "for j1+j2, |J2| <= 1e-10; with non-interpenetration on, also coal's check: "
+        "penetration and contact gaps <= 1e-5 m), J1 [m^2], J2 [-], iterations, solve and "
+        "build time [s], coal's signed contact gap and penetration [m].",
+        epilog="Exit codes: 0 converged, 1 solved but not converged (or coal's check failed), "
+        "2 user error (e.g. no synergy matrix: give one, or use --full; an --out, --html or "
+        "--png that cannot be written, found before solving), 130 interrupted.",
     )
     p.add_argument(
         "scenario",
@@ -160,7 +163,8 @@ def add_sweep(sub) -> None:
         "objectives plot into DIR. Finished rows are kept in DIR/rows: an interrupted "
         "sweep resumes where it stopped.",
         epilog="Exit codes: 0 every row ran (converged or not: see the tables), 1 some row "
-        "raised an error, 2 user error.",
+        "raised an error, 2 user error (an --out that cannot be written is found before "
+        "any row runs), 130 interrupted.",
     )
     p.add_argument(
         "--grasps",
@@ -209,7 +213,8 @@ def add_show(sub) -> None:
         help="show a saved result (summary, HTML scene, figure)",
         description="Load a saved result and write it as an HTML scene and/or a figure; "
         "with neither option, print its summary.",
-        epilog="Exit codes: 0 ok, 2 user error (missing or malformed result, missing module).",
+        epilog="Exit codes: 0 ok, 2 user error (missing or malformed result, missing module, "
+        "an --html or --png that cannot be written).",
     )
     p.add_argument("result", metavar="RESULT", help="a result: its stem, .json or .npz")
     p.add_argument("--html", metavar="FILE", help="write a standalone HTML scene (meshcat)")
@@ -259,7 +264,7 @@ def add_synergies(sub) -> None:
         'whatever --jobs. Name the file in the hand\'s spec ([synergies] default = "FILE") to '
         "make it the hand's default basis.",
         epilog="Exit codes: 0 basis written, 2 user error (bad hand or family, too few grasps "
-        "converged).",
+        "converged, an --out that cannot be written), 130 interrupted.",
     )
     d.add_argument("--hand", metavar="URDF", required=True, help="hand URDF, spec or built-in name")
     d.add_argument("--spec", metavar="SPEC", help="hand spec .toml (default: beside the URDF)")
@@ -287,7 +292,8 @@ def add_analyse(sub) -> None:
         "contacts with Coulomb friction at the result's contact points, torques about the "
         "object centre divided by the object radius L [m], so wrenches are in N and epsilon "
         "is dimensionless (per 1 N of normal force).",
-        epilog="Exit codes: 0 the analysis ran (whether or not in force closure), 2 user error.",
+        epilog="Exit codes: 0 the analysis answered (whether or not in force closure), 1 it "
+        "cannot answer (e.g. qhull and the linear program disagree), 2 user error.",
     )
     p.add_argument("result", metavar="RESULT", help="a result: its stem, .json or .npz")
     p.add_argument(

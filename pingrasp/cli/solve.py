@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from ..modes import HandModel, Planes
-from .common import EXIT_FAILED, EXIT_OK, exporters, missing_matrix, synergy_path
+from .common import EXIT_FAILED, EXIT_OK, exporters, missing_matrix, synergy_path, writable_dir
 from .format import format_summary, result_stem, sci
 
 
@@ -38,6 +37,7 @@ def run(args) -> int:
     from ..study.solver import Solver
 
     exports = exporters(args.html, args.png)
+    out = writable_dir(args.out, "--out")
     sc = scenario_of(args)
     if sc.model == HandModel.SYNERGY and sc.synergy_source() is None:
         raise missing_matrix(
@@ -47,18 +47,26 @@ def run(args) -> int:
     solver = Solver()
     result = solver.solve(sc)
     print(format_summary(result, sc.name))
-    stem = Path(args.out) / result_stem(sc.name, result)
-    for path in result.save(stem):
+    for path in result.save(out / result_stem(sc.name, result)):
         print(f"wrote {path}")
     hand = solver.hand(sc)
     for export, path, what in exports:
         written = export(result, path, hand=hand)
         print(f"wrote {written or path} ({what})")
     if not result.converged:
-        print(
-            f"pingrasp: the solve did not converge (IPOPT status {result.status}, "
-            f"J1 = {sci(result.J1, 'm^2')}, J2 = {sci(result.J2)})",
-            file=sys.stderr,
-        )
+        print(f"pingrasp: {not_converged(result)}", file=sys.stderr)
         return EXIT_FAILED
     return EXIT_OK
+
+
+def not_converged(result) -> str:
+    """Why the result is not a grasp: the NLP did not converge, or coal's check failed."""
+    check = (result.info or {}).get("coal_check") or {}
+    if (result.info or {}).get("nlp_converged") and check.get("passed") is False:
+        return "the solve converged, but coal's check of the grasp failed: " + "; ".join(
+            check.get("failures") or ["?"]
+        )
+    return (
+        f"the solve did not converge (IPOPT status {result.status}, "
+        f"J1 = {sci(result.J1, 'm^2')}, J2 = {sci(result.J2)})"
+    )

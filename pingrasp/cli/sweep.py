@@ -5,7 +5,19 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .common import EXIT_FAILED, EXIT_OK, UserError, library_module, missing_matrix, synergy_path
+from .common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    UserError,
+    check_folder,
+    library_module,
+    missing_matrix,
+    synergy_path,
+    writable_dir,
+)
+
+#: the folders a sweep writes below --out (its rows and its results)
+SUBFOLDERS = ("rows", "results")
 
 
 def scenarios_of(grasps: list[str]) -> list:
@@ -29,7 +41,17 @@ def check_synergies(scenarios: list, n_z: int) -> None:
         )
 
 
+def output_folder(value: str) -> Path:
+    """--out, and the folders the sweep writes below it, checked before any row runs."""
+    out = writable_dir(value, "--out")
+    for sub in SUBFOLDERS:
+        if (out / sub).exists() or (out / sub).is_symlink():
+            check_folder(out / sub, f"--out {value}")
+    return out
+
+
 def run(args) -> int:
+    out = output_folder(args.out)
     scenarios = scenarios_of(args.grasps)
     n_z_values = list(range(15, 0, -1)) if args.n_z is None else list(args.n_z)
     if not n_z_values and args.no_full:
@@ -38,7 +60,6 @@ def run(args) -> int:
     if n_z_values and synergy_file is None:
         check_synergies(scenarios, n_z_values[0])
     mod = library_module("study.sweep", "pingrasp sweep")
-    out = Path(args.out)
     t0 = time.perf_counter()
     rows = mod.run_sweep(
         grasps=tuple(args.grasps),

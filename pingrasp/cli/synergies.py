@@ -7,7 +7,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from .common import EXIT_OK, UserError
+from .common import EXIT_OK, UserError, writable_file
 
 
 def derive_command(args, seed: int) -> str:
@@ -45,10 +45,12 @@ def progress_bar(tty: bool) -> Callable[[int, int, dict], None]:
 
 def run_derive(args) -> int:
     from ..model.hand import Hand
-    from ..study.derive import Family, derive_synergies, write_basis
+    from ..study.derive import Family, derive_synergies, sidecar_path, write_basis
 
     if Path(args.out).suffix.lower() != ".csv":
         raise UserError(f"--out {args.out}: a derived basis is written as a .csv file")
+    writable_file(args.out, "--out")
+    writable_file(sidecar_path(args.out), "--out (its .json sidecar)")
     hand = Hand(args.hand, args.spec)
     family = Family.load(args.family)
     seed = family.seed if args.seed is None else args.seed
