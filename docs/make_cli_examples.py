@@ -114,6 +114,7 @@ BLOCKS = [
             "pingrasp check-hand nohand.urdf",
             "pingrasp show bad",
             "pingrasp analyse bad2",
+            "pingrasp solve tripod --out /dev/null/results",
         ],
         "prepare": prepare_errors,
     },
