@@ -2,14 +2,21 @@
 
 ``save(stem)`` writes ``stem.json`` and ``stem.npz``, each atomically (written to
 a temporary file, then renamed), so an interrupted run never leaves a half file.
+
+Atomic writes of every file pingrasp writes (:func:`atomic_write`,
+:func:`atomic_write_text`, :func:`atomic_write_bytes`): a uniquely named temporary
+file in the target's folder, removed on failure, renamed over the target on
+success; modes follow the umask, as ``open()``'s do.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import tempfile
+import re
+import secrets
 import zipfile
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -118,11 +125,8 @@ class GraspResult:
         arrays = {
             k: np.asarray(getattr(self, k)) for k in ARRAY_FIELDS if getattr(self, k) is not None
         }
-        fd, tmp = tempfile.mkstemp(dir=npath.parent, suffix=".npz.tmp")
-        os.close(fd)
-        with open(tmp, "wb") as fh:
+        with atomic_write(npath, binary=True) as fh:
             np.savez(fh, **arrays)
-        os.replace(tmp, npath)
         return jpath, npath
 
     @classmethod
@@ -169,11 +173,98 @@ def _jsonable(o):
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write a text file so that readers see the old or the new content, never half."""
+#: a temporary file of :func:`atomic_write`: ``.<name>.<pid>.<12 hex digits>.tmp``
+TEMPORARY_NAME = re.compile(r"^\.(?P<name>.+)\.(?P<pid>\d+)\.(?P<token>[0-9a-f]{12})\.tmp$")
+
+
+def temporary_path(path: str | Path) -> Path:
+    """A fresh name for a temporary file of ``path``, in its folder (hidden, with this
+    process's pid and a random token: two writers of one file never share it)."""
+    path = Path(path)
+    return path.with_name(f".{path.name[:100]}.{os.getpid()}.{secrets.token_hex(6)}.tmp")
+
+
+def _create_temporary(path: Path) -> tuple[Path, int]:
+    """Create a new temporary file of ``path``; its mode is 0666 less the umask, as open()'s."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
+    for _ in range(100):
+        tmp = temporary_path(path)
+        try:
+            return tmp, os.open(tmp, flags, 0o666)
+        except FileExistsError:  # pragma: no cover - 48 random bits collided
+            continue
+    raise FileExistsError(f"{path}: no free temporary name in its folder")  # pragma: no cover
+
+
+@contextmanager
+def atomic_write(path: str | Path, *, binary: bool = False, encoding: str = "utf-8"):
+    """Open ``path`` for writing so that readers see its old or its new content, never half.
+
+    Yields a file object of a new temporary file in ``path``'s folder (a unique name,
+    :func:`temporary_path`), flushed to disk and renamed over ``path`` when the block
+    ends; if the block raises (or the process is interrupted), the temporary file is
+    removed and ``path`` is left as it was.  The file's mode follows the umask, as a
+    file made by ``open()`` would (0644 under umask 022); a file it replaces does not
+    keep its old mode.  A process killed with SIGKILL may leave its temporary file
+    behind: :func:`remove_stale_temporaries` removes it.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
+    tmp, fd = _create_temporary(path)
+    try:
+        with os.fdopen(fd, "wb" if binary else "w", encoding=None if binary else encoding) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write a text file (UTF-8) atomically: :func:`atomic_write`."""
+    with atomic_write(path) as fh:
         fh.write(text)
-    os.replace(tmp, path)
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """Write a binary file atomically: :func:`atomic_write`."""
+    with atomic_write(path, binary=True) as fh:
+        fh.write(data)
+
+
+def process_alive(pid: int) -> bool:
+    """Whether a process with this pid exists (on this machine)."""
+    if pid <= 0:
+        return False
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    except OSError:  # pragma: no cover - e.g. Windows without such a process
+        return False
+    return True
+
+
+def remove_stale_temporaries(folder: str | Path) -> list[Path]:
+    """Remove the temporary files of :func:`atomic_write` in ``folder`` whose writer is dead
+    (left by a process killed while it wrote); returns what it removed."""
+    removed = []
+    try:
+        entries = list(Path(folder).iterdir())
+    except OSError:
+        return removed
+    for p in entries:
+        m = TEMPORARY_NAME.match(p.name)
+        if m is None or process_alive(int(m["pid"])) or not p.is_file():
+            continue
+        with suppress(FileNotFoundError):
+            p.unlink()
+            removed.append(p)
+    return removed

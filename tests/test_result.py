@@ -1,12 +1,27 @@
-"""GraspResult: JSON + NPZ round trip, atomic writes, clear errors on bad files."""
+"""GraspResult: JSON + NPZ round trip, atomic writes (unique temporary names, removed on
+failure, modes that follow the umask), clear errors on bad files."""
 
 import json
+import os
+import stat
+import subprocess
+import sys
+import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pingrasp.exceptions import PingraspError
-from pingrasp.result import GraspResult, atomic_write_text
+from pingrasp.result import (
+    TEMPORARY_NAME,
+    GraspResult,
+    atomic_write,
+    atomic_write_bytes,
+    atomic_write_text,
+    remove_stale_temporaries,
+    temporary_path,
+)
 from pingrasp.study.scenario import Scenario
 
 
@@ -82,3 +97,108 @@ def test_the_saved_files_hold_every_field(tmp_path, result):
     assert set(data) == in_json
     back = GraspResult.load(tmp_path / "r")
     assert back.save(tmp_path / "again")[0].read_text() == jpath.read_text()
+
+
+# -- atomic writes: unique temporary names, removed on failure, modes that follow the umask ---
+
+
+@pytest.fixture(params=[0o022, 0o077], ids=["umask022", "umask077"])
+def umask(request):
+    old = os.umask(request.param)
+    yield request.param
+    os.umask(old)
+
+
+def _mode(path) -> int:
+    return stat.S_IMODE(os.stat(path).st_mode)
+
+
+def test_every_file_follows_the_umask(tmp_path, umask, result):
+    from pingrasp.study import sweep
+    from pingrasp.study.sweep import SweepRow
+
+    want = 0o666 & ~umask
+    atomic_write_text(tmp_path / "a.txt", "a")
+    atomic_write_bytes(tmp_path / "b.bin", b"b")
+    jpath, npath = result.save(tmp_path / "results" / "r")
+    row = SweepRow(key="k", grasp="tripod", model="full", n_z=None, objective="j1",
+                   settings_hash="h", scenario={}, settings={}, status="Solve_Succeeded",
+                   converged=True, J=1e-20, J1_m2=1e-20, J2=0.0)  # fmt: skip
+    sweep.write_row(tmp_path / "rows" / "k.json", row)
+    sweep.make_tables([row], tmp_path / "tables")
+    sweep.objectives_plot([row], tmp_path / "tables" / "objectives.png")
+    with sweep.sweep_lock(tmp_path / "locked"):
+        pass
+    files = [p for p in tmp_path.rglob("*") if p.is_file()]
+    assert len(files) == 10
+    assert {p.name: _mode(p) for p in files} == {p.name: want for p in files}
+    atomic_write_text(tmp_path / "a.txt", "again")  # a replaced file: the umask's mode too
+    assert _mode(tmp_path / "a.txt") == want
+
+
+def test_temporary_names_are_unique_hidden_and_beside_the_target(tmp_path):
+    names = {temporary_path(tmp_path / "x.json") for _ in range(100)}
+    assert len(names) == 100
+    for p in names:
+        assert p.parent == tmp_path and p.name.startswith(".x.json.") and p.suffix == ".tmp"
+        assert TEMPORARY_NAME.match(p.name)["pid"] == str(os.getpid())
+
+
+def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
+    p = tmp_path / "a.txt"
+    atomic_write_text(p, "old")
+    with pytest.raises(RuntimeError), atomic_write(p) as fh:
+        fh.write("half of the new")
+        raise RuntimeError("the writer fails")
+    assert p.read_text() == "old"
+    assert [q.name for q in tmp_path.iterdir()] == ["a.txt"]
+
+
+_WRITER = """
+import sys
+sys.path.insert(0, {repo!r})
+from pingrasp.result import atomic_write_text
+for _ in range(200):
+    atomic_write_text(sys.argv[1], sys.argv[2] * 20000)
+"""
+
+
+def test_two_concurrent_writers_of_one_file(tmp_path):
+    """Two processes and two threads replace one file: no error, never half a file, no
+    temporary left (a fixed temporary name fails here)."""
+    target = tmp_path / "same.txt"
+    script = _WRITER.format(repo=str(Path(__file__).resolve().parents[1]))
+    procs = [subprocess.Popen([sys.executable, "-c", script, str(target), c]) for c in "ab"]
+    errors, seen = [], set()
+
+    def write_and_read(c):
+        try:
+            for _ in range(100):
+                atomic_write_text(target, c * 20000)
+                if target.exists():
+                    seen.add(target.read_text())
+        except Exception as exc:  # pragma: no cover - the failure this test looks for
+            errors.append(exc)
+
+    threads = [threading.Thread(target=write_and_read, args=(c,)) for c in "cd"]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert [p.wait(timeout=120) for p in procs] == [0, 0]
+    assert not errors
+    assert seen <= {c * 20000 for c in "abcd"}, "a reader saw half a file"
+    assert target.read_text() in {c * 20000 for c in "abcd"}
+    assert [p.name for p in tmp_path.iterdir()] == ["same.txt"]
+
+
+def test_stale_temporaries_of_dead_writers_are_removed(tmp_path):
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+    stale = tmp_path / f".r.json.{dead}.0123456789ab.tmp"
+    live = temporary_path(tmp_path / "r.json")
+    other = tmp_path / ".notes.tmp"
+    for p in (stale, live, other):
+        p.write_text("x")
+    assert remove_stale_temporaries(tmp_path) == [stale]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, other.name])

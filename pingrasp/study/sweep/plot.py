@@ -7,10 +7,10 @@ the paper's printed values) are drawn at :data:`FLOOR`.
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 from ...nlp.problem import J1_TOL, J2_TOL
+from ...result import atomic_write
 from .paper import PAPER_TABLE_NAMES, PAPER_TABLES
 from .rows import SweepRow
 from .tables import grasp_rows, grasps_of
@@ -142,10 +142,11 @@ def objectives_plot(rows: list[SweepRow], path: str | Path) -> Path:
     axes[0][0].set_ylabel("objective value (J1 [m^2], J2 [-])")
     _legend(fig, any_clipped)
     fig.tight_layout(rect=(0, 0.14, 1, 0.9))
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    os.replace(tmp, path)
+    try:
+        with atomic_write(path, binary=True) as fh:  # a unique temporary name: no race
+            fig.savefig(fh, format="png", dpi=120)
+    finally:
+        plt.close(fig)
     return path
 
 
