@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
+import sys
+import time
 
 import pytest
 
@@ -61,3 +65,143 @@ def test_the_initializer_sets_up_each_worker():
 def test_jobs_must_be_positive():
     with pytest.raises(ValueError, match="jobs"):
         ProcessPool(0)
+
+
+# -- workers die with their parent; Ctrl-C and a closed generator stop the pool at once ------
+
+TESTS = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(TESTS)
+linux_proc = pytest.mark.skipif(not os.path.isfile("/proc/self/stat"), reason="reads /proc")
+
+
+def _sleepy(task):
+    """Work of the tests: ("fast", x) returns x; (folder, s) marks its pid there, sleeps s."""
+    kind, value = task
+    if kind == "fast":
+        return value
+    with open(os.path.join(kind, f"{os.getpid()}.pid"), "w") as fh:
+        fh.write("running")
+    time.sleep(value)
+    return os.getpid()
+
+
+_POOL_SCRIPT = """
+import sys
+sys.path[:0] = [{tests!r}, {repo!r}]
+from pingrasp.study.pool import ProcessPool
+from test_pool import _sleepy
+if __name__ == "__main__":
+    for i, out in ProcessPool(2).run(_sleepy, [({folder!r}, 60)] * 4):
+        print(i, out, flush=True)
+"""
+
+
+def _pids(folder, n, proc=None, timeout=60.0) -> list[int]:
+    """The pids of the first ``n`` workers that marked themselves in ``folder``."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        pids = [int(p.split(".")[0]) for p in os.listdir(folder) if p.endswith(".pid")]
+        if len(pids) >= n:
+            return pids
+        assert proc is None or proc.poll() is None, "the pool's process ended early"
+        time.sleep(0.05)
+    raise AssertionError(f"fewer than {n} workers started in {timeout} s")
+
+
+def _alive(pid: int) -> bool:
+    """Whether ``pid`` is a live process (a zombie is not)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except OSError:
+        return False
+
+
+def _gone(pids, timeout=10.0) -> bool:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if not any(_alive(p) for p in pids):
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def _session(sid: int) -> list[int]:
+    out = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[3]) == sid and fields[0] not in ("Z", "X"):
+                out.append(int(d))
+    return out
+
+
+def _start_pool_process(tmp_path):
+    script = tmp_path / "pool.py"
+    script.write_text(_POOL_SCRIPT.format(tests=TESTS, repo=REPO, folder=str(tmp_path)))
+    return subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
+
+
+@linux_proc
+def test_workers_and_the_resource_tracker_die_with_their_parent(tmp_path):
+    proc = _start_pool_process(tmp_path)
+    try:
+        workers = _pids(tmp_path, 2, proc)
+        assert len(_session(proc.pid)) >= 3, "the parent and its two workers (and the tracker)"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        assert _gone(workers), "the workers outlived their parent"
+        assert _gone(_session(proc.pid)), f"left: {_session(proc.pid)}"
+    finally:
+        for pid in _session(proc.pid):
+            os.kill(pid, signal.SIGKILL)
+
+
+@linux_proc
+def test_ctrl_c_on_the_process_group_stops_the_pool_within_a_second(tmp_path):
+    proc = _start_pool_process(tmp_path)
+    try:
+        workers = _pids(tmp_path, 2, proc)
+        t0 = time.monotonic()
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+        assert time.monotonic() - t0 < 3.0
+        assert b"KeyboardInterrupt" in err
+        assert _gone(workers, timeout=2.0)
+        assert _gone(_session(proc.pid)), f"left: {_session(proc.pid)}"
+        assert len(os.listdir(tmp_path)) == 3, "no worker took a cancelled task"
+    finally:
+        for pid in _session(proc.pid):
+            os.kill(pid, signal.SIGKILL)
+
+
+@linux_proc
+def test_a_closed_run_kills_its_workers_and_keeps_what_it_gave(tmp_path):
+    tasks = [("fast", 7)] + [(str(tmp_path), 60)] * 3
+    run = ProcessPool(2).run(_sleepy, tasks)
+    first = next(run)
+    assert first == (0, 7)
+    workers = _pids(tmp_path, 1)
+    t0 = time.monotonic()
+    run.close()
+    assert time.monotonic() - t0 < 5.0
+    assert _gone(workers, timeout=2.0)
+
+
+def test_a_dead_pools_marker_folder_is_removed(tmp_path, monkeypatch):
+    import tempfile
+
+    from pingrasp.study import pool
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+    (tmp_path / f"pingrasp-pool-{dead}-abc").mkdir()
+    (tmp_path / f"pingrasp-pool-{os.getpid()}-def").mkdir()
+    pool.remove_dead_pool_folders()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"pingrasp-pool-{os.getpid()}-def"]

@@ -11,19 +11,43 @@ runs) are retried alone, each in a fresh process; the tasks that had not started
 run again in a new pool.  A task that kills its process when it runs alone gives a
 :class:`Failure` with ``died=True``, and the others go on.  An exception that reaches
 the pool (``work`` should catch its own) gives a :class:`Failure` too.
+
+The workers live no longer than their parent: each asks the kernel to kill it when its
+parent dies (``prctl(PR_SET_PDEATHSIG)`` on Linux) and watches its parent's pid from a
+thread (everywhere), so a parent killed with ``kill -9`` leaves no worker (and hence no
+multiprocessing resource tracker, which ends when its last user does).  Workers ignore
+SIGINT: on Ctrl-C (which a terminal sends to the whole process group) the parent alone
+gets ``KeyboardInterrupt``; it cancels the tasks not started, kills the workers and
+re-raises, within a second, keeping the outcomes already yielded.  The same happens
+when the caller stops iterating (the generator is closed).
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import ctypes.util
 import multiprocessing as mp
 import os
+import re
+import shutil
+import signal
+import sys
 import tempfile
+import threading
+import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
+
+from ..result import process_alive
+
+#: how often a worker checks that its parent is alive [s]
+WATCH_PERIOD = 0.5
+_POOL_DIR = re.compile(r"^pingrasp-pool-(\d+)-")
 
 
 @dataclass(frozen=True)
@@ -46,6 +70,60 @@ def _run_marked(work: Callable, markers: str, index: int, task):
         marker.unlink(missing_ok=True)
 
 
+def _set_parent_death_signal() -> bool:
+    """Linux: the kernel sends this process SIGKILL when its parent dies; whether it could."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or None, use_errno=True)
+        return libc.prctl(1, int(signal.SIGKILL), 0, 0, 0) == 0  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover - no libc or no prctl
+        return False
+
+
+def _end_now() -> None:
+    """End this process at once (no clean-up: its parent is gone, nobody waits for it)."""
+    os.kill(os.getpid(), getattr(signal, "SIGKILL", signal.SIGTERM))
+
+
+def _watch_parent(parent: int) -> None:
+    """In a daemon thread: end this process as soon as its parent is no longer ``parent``."""
+    while os.getppid() == parent:
+        time.sleep(WATCH_PERIOD)
+    _end_now()
+
+
+def die_with_parent(parent: int) -> None:
+    """Make this process (a worker) end when ``parent`` (the pid of the process that
+    started it) dies: see the module docstring."""
+    _set_parent_death_signal()
+    if os.getppid() != parent:  # it died before the signal was set
+        _end_now()
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
+                     name="pingrasp-parent-watch").start()  # fmt: skip
+
+
+def _worker_start(parent: int, initializer: Callable | None, initargs: tuple) -> None:
+    """A worker's first act: die with its parent, leave SIGINT to it, then the initializer."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(parent)
+    if initializer is not None:
+        initializer(*initargs)
+
+
+def remove_dead_pool_folders() -> None:
+    """Remove this user's marker folders of pools whose process is dead (a killed parent
+    cannot remove its own)."""
+    for d in Path(tempfile.gettempdir()).glob("pingrasp-pool-*"):
+        m = _POOL_DIR.match(d.name)
+        try:
+            mine = d.is_dir() and d.stat().st_uid == os.getuid()
+        except (OSError, AttributeError):  # AttributeError: no getuid (Windows)
+            continue
+        if m and mine and not process_alive(int(m[1])):
+            shutil.rmtree(d, ignore_errors=True)
+
+
 class ProcessPool:
     """``jobs`` spawn worker processes (see the module docstring)."""
 
@@ -65,7 +143,8 @@ class ProcessPool:
         tasks = list(tasks)
         pending = list(range(len(tasks)))
         isolated: list[int] = []
-        with tempfile.TemporaryDirectory(prefix="pingrasp-pool-") as markers:
+        remove_dead_pool_folders()
+        with tempfile.TemporaryDirectory(prefix=f"pingrasp-pool-{os.getpid()}-") as markers:
             while pending or isolated:
                 if isolated:  # a task that was running when a worker died: alone
                     batch, workers = [isolated.pop(0)], 1
@@ -86,11 +165,12 @@ class ProcessPool:
     def _batch(self, work, tasks, batch, workers, markers, finished):
         """Run ``batch`` in one executor; yields outcomes, returns why the pool broke (or None)."""
         broken = None
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(
-            max_workers=workers, mp_context=ctx, initializer=self.initializer,
-            initargs=self.initargs,
-        ) as ex:  # fmt: skip
+        before = set(mp.active_children())
+        ex = ProcessPoolExecutor(
+            max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_worker_start,
+            initargs=(os.getpid(), self.initializer, self.initargs),
+        )  # fmt: skip
+        try:
             futures = {ex.submit(_run_marked, work, markers, i, tasks[i]): i for i in batch}
             for f in as_completed(futures):
                 i = futures[f]
@@ -103,6 +183,10 @@ class ProcessPool:
                     outcome = Failure(f"{type(exc).__name__}: {exc}", traceback.format_exc())
                 finished.add(i)
                 yield i, outcome
+        except BaseException:  # Ctrl-C, or the caller closed the generator: stop now
+            _abort(ex, set(mp.active_children()) - before)
+            raise
+        ex.shutdown(wait=True)
         return broken
 
     @staticmethod
@@ -117,4 +201,15 @@ class ProcessPool:
         return out
 
 
-__all__ = ["Failure", "ProcessPool"]
+def _abort(ex: ProcessPoolExecutor, workers: set) -> None:
+    """Cancel the tasks not started and kill the workers (the tasks running are lost)."""
+    ex.shutdown(wait=False, cancel_futures=True)
+    for p in workers:
+        with contextlib.suppress(OSError, ValueError):
+            p.kill()
+    for p in workers:
+        p.join(timeout=5)
+    ex.shutdown(wait=True)
+
+
+__all__ = ["Failure", "ProcessPool", "die_with_parent", "remove_dead_pool_folders"]
