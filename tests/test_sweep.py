@@ -398,3 +398,22 @@ def test_run_sweep_and_solve_agree_on_the_hands_default_basis(tmp_path, monkeypa
     r = solve(GRASP, n_z=15)
     assert (row.status, row.converged, row.iterations) == (r.status, r.converged, r.iterations)
     assert row.J1_m2 == r.J1 and row.J2 == r.J2
+
+
+def test_a_smaller_sweep_removes_the_tables_of_the_grasps_it_did_not_run(tmp_path):
+    rows = [_row(key="a", grasp="tripod"), _row(key="b", grasp="prismatic"),
+            _row(key="c", grasp="box")]  # fmt: skip
+    first = sweep.make_tables(rows, tmp_path)
+    assert first["tables"][:2] == ["tripod.md", "tripod.csv"] and len(first["tables"]) == 6
+    assert first["removed_stale_tables"] == []
+    (tmp_path / "box.csv").write_text("my own,numbers\n")  # not a table any more: kept
+    (tmp_path / "notes.md").write_text("# notes\n")  # never a table: kept
+    summary = sweep.make_tables(rows[:1], tmp_path)
+    assert summary["tables"] == ["tripod.md", "tripod.csv"]
+    assert summary["removed_stale_tables"] == ["box.md", "prismatic.md", "prismatic.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "box.csv", "notes.md", "summary.json", "tripod.csv", "tripod.md"]  # fmt: skip
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk["removed_stale_tables"] == summary["removed_stale_tables"]
+    assert list(on_disk["counts"]) == ["tripod"]
+    assert sweep.make_tables(rows[:1], tmp_path)["removed_stale_tables"] == []

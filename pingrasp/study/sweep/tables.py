@@ -263,28 +263,75 @@ def sweep_summary(rows: list[SweepRow], meta: dict | None = None) -> dict:
     })  # fmt: skip
 
 
+def _written_by_make_tables(path: Path) -> bool:
+    """Whether ``path`` looks like a table of :func:`make_tables` (so it may be removed)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            head = fh.read(4096)
+    except (OSError, UnicodeDecodeError):
+        return False
+    if path.suffix == ".csv":
+        return head.startswith(",".join(J_COLUMNS[:2]) + ",")
+    return head.startswith("# ") and ("| " + " | ".join(J_COLUMNS[:2]) + " |") in head
+
+
+def stale_tables(out_dir: str | Path, grasps: list[str]) -> list[Path]:
+    """The tables in ``out_dir`` of grasps that an earlier summary there named and ``grasps``
+    does not: left by an earlier, larger sweep (only files that look like its tables)."""
+    out_dir = Path(out_dir)
+    try:
+        old = json.loads((out_dir / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    if not isinstance(old, dict):
+        return []
+    names = set(old.get("counts") or {}) | {Path(t).stem for t in old.get("tables") or []}
+    out = []
+    for g in sorted(names - set(grasps)):
+        for ext in (".md", ".csv"):
+            p = out_dir / f"{g}{ext}"
+            if Path(p.name).stem == g and p.is_file() and _written_by_make_tables(p):
+                out.append(p)
+    return out
+
+
 def make_tables(rows: list[SweepRow], out_dir: str | Path, *, meta: dict | None = None) -> dict:
     """Write ``<grasp>.md`` and ``<grasp>.csv`` per grasp and ``summary.json``; return the summary.
 
     ``meta``: extra facts for summary.json (e.g. the sweep's wall time and jobs).
+
+    The tables of grasps that an earlier summary in ``out_dir`` had and these rows do
+    not (a smaller sweep into the folder of a larger one) are removed, so that the
+    folder's tables are the summary's: read beside it they would pass for results of
+    this sweep.  Nothing is lost: they are made from row files, which stay (a sweep of
+    those grasps resumes them and writes their tables again in seconds).
+    summary.json lists its ``tables`` and the ``removed_stale_tables``.
     """
     import csv
     import io
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    for grasp in grasps_of(rows):
+    grasps, written = grasps_of(rows), []
+    for grasp in grasps:
         atomic_write_text(out_dir / f"{grasp}.md", grasp_markdown(rows, grasp))
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(table_columns())
         w.writerows(table_lines(rows, grasp, for_csv=True))
         atomic_write_text(out_dir / f"{grasp}.csv", buf.getvalue())
+        written += [f"{grasp}.md", f"{grasp}.csv"]
+    removed = []
+    for p in stale_tables(out_dir, grasps):
+        p.unlink(missing_ok=True)
+        removed.append(p.name)
     summary = sweep_summary(rows, meta)
+    summary.update(tables=written, removed_stale_tables=removed)
     atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
     return summary
 
 
 __all__ = ["grasp_markdown", "grasp_rows", "grasps_of", "make_tables", "markdown_table",
-           "quality_summary", "row_counts", "sweep_summary", "table_columns", "table_lines",
+           "quality_summary", "row_counts", "stale_tables", "sweep_summary", "table_columns",
+           "table_lines",
            "total_build_time"]  # fmt: skip
