@@ -15,9 +15,13 @@ The parts, one module each:
 * :mod:`.settings`: what decides a row (:func:`scenario_settings`) and its hash
   (:func:`settings_hash`), by which an interrupted sweep resumes.
 * :mod:`.run`: :func:`run_sweep`, resuming, the rows in
-  :class:`~pingrasp.study.pool.ProcessPool` workers with crash isolation.
+  :class:`~pingrasp.study.pool.ProcessPool` workers with crash isolation; Ctrl-C
+  stops it within a second, keeping every finished row.
+* :mod:`.lock`: one sweep per folder at a time (:func:`sweep_lock`; a second sweep
+  into a busy folder raises :class:`SweepBusy`).
 * :mod:`.tables`: ``<grasp>.md`` / ``<grasp>.csv`` in the paper's layout and
-  ``summary.json`` (:func:`make_tables`).
+  ``summary.json`` (:func:`make_tables`; an earlier sweep's tables of other grasps
+  are removed).
 * :mod:`.plot`: the objectives against ``n_z`` with the paper's values
   (:func:`objectives_plot`).
 * :mod:`.paper`: the paper's printed Tables 1 and 2 (:data:`PAPER_TABLES`).
@@ -35,12 +39,13 @@ from __future__ import annotations
 
 from ...analysis.grasp import QUALITY, analyse_result, object_normals
 from ..provenance import code_digest
+from .lock import SweepBusy, sweep_lock
 from .paper import PAPER_TABLE_NAMES, PAPER_TABLES, paper_converged
 from .plot import objectives_plot
 from .rows import OBJECTIVES, ROW_FORMAT, SweepRow, SweepTask, read_row, row_stem, write_row
 from .run import run_sweep
 from .settings import scenario_settings, settings_hash
-from .tables import grasp_markdown, make_tables, sweep_summary, total_build_time
+from .tables import grasp_markdown, make_tables, stale_tables, sweep_summary, total_build_time
 
 __all__ = [
     "OBJECTIVES",
@@ -48,6 +53,7 @@ __all__ = [
     "PAPER_TABLE_NAMES",
     "QUALITY",
     "ROW_FORMAT",
+    "SweepBusy",
     "SweepRow",
     "SweepTask",
     "analyse_result",
@@ -62,6 +68,8 @@ __all__ = [
     "run_sweep",
     "scenario_settings",
     "settings_hash",
+    "stale_tables",
+    "sweep_lock",
     "sweep_summary",
     "total_build_time",
     "write_row",

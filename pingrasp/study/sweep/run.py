@@ -18,22 +18,41 @@ another its full model; rows are submitted grasp by grasp, largest n_z first.  A
 exception in a row is recorded as a failed row with its message and traceback; a row
 whose process dies is retried alone, and recorded as failed if it kills its process
 again.  With ``jobs=1`` the rows run in this process.
+
+One sweep per folder: :func:`run_sweep` holds the folder's lock (:mod:`.lock`) while
+it plans and solves, so a second sweep into the same folder fails at once
+(:class:`~pingrasp.study.sweep.lock.SweepBusy`).  Holding it, it first removes the
+temporary files that a killed sweep left in its folders.
+
+Interruptions: every finished row is in its file (written atomically) before the next
+starts, so nothing finished is lost.  ``KeyboardInterrupt`` (Ctrl-C) stops a parallel
+sweep within a second: the rows not started are cancelled, the workers killed (the rows
+they were solving are lost and solved by the next run) and the exception re-raised.
+With ``jobs=1`` the row being solved is finished and written first
+(:func:`interrupts_between_rows`: CasADi would swallow the interrupt inside IPOPT).  A
+sweep killed outright (``kill -9``) takes its workers with it
+(:mod:`~pingrasp.study.pool`); the next run resumes.
 """
 
 from __future__ import annotations
 
 import os
+import signal
+import threading
 import time
 import traceback
+from contextlib import closing, contextmanager
 from pathlib import Path
 
 from ...analysis.grasp import quality_columns
-from ...exceptions import SynergyError
-from ..pool import Failure, ProcessPool
+from ...exceptions import PingraspError, SynergyError
+from ...result import remove_stale_temporaries
+from ..pool import Failure, ProcessPool, remove_dead_pool_folders
 from ..progress import ProgressBar
 from ..provenance import code_digest, now, versions
 from ..scenario import Scenario
 from ..solver import Solver
+from .lock import sweep_lock
 from .rows import OBJECTIVES, SweepRow, SweepTask, failed_row, read_row, row_stem, write_row
 from .settings import scenario_settings, settings_hash
 
@@ -57,6 +76,7 @@ def solve_task(task: SweepTask, solver: Solver) -> SweepRow:
             pid=os.getpid(),
         )  # fmt: skip
         if task.save_results:
+            task.row_path.unlink(missing_ok=True)  # no old row beside a half-replaced result
             result.save(task.result_stem)
             row.result = os.path.relpath(task.result_stem, task.out_dir)
     except Exception as exc:  # noqa: BLE001 - a row's failure is recorded, never fatal
@@ -138,7 +158,13 @@ def label(row: SweepRow) -> str:
 
 def run_parallel(todo: list[SweepTask], jobs: int, bar: ProgressBar):
     """Yield the rows of ``todo`` as worker processes finish them."""
-    for i, outcome in ProcessPool(jobs).run(solve_in_worker, todo):
+    with closing(ProcessPool(jobs).run(solve_in_worker, todo)) as outcomes:
+        yield from _rows_of(outcomes, todo, bar)
+
+
+def _rows_of(outcomes, todo: list[SweepTask], bar: ProgressBar):
+    """The pool's outcomes as rows (a failure's row written here)."""
+    for i, outcome in outcomes:
         if isinstance(outcome, Failure):
             task = todo[i]
             if outcome.died:
@@ -176,10 +202,15 @@ def run_sweep(
     ``out_dir/results``; e.g. a git-ignored folder, to keep the bulky NPZ files out of
     a committed ``out_dir``).  Returns the rows in sweep order; rows found on disk with
     the same settings are returned as they are (with ``resumed`` True) and not solved.
-    See the module docstring.
+    Raises :class:`~pingrasp.study.sweep.lock.SweepBusy` at once when another sweep
+    runs in ``out_dir``.  See the module docstring.
     """
     out_dir = Path(out_dir)
-    (out_dir / "rows").mkdir(parents=True, exist_ok=True)
+    try:
+        (out_dir / "rows").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # a file, or below one; no permission
+        raise PingraspError(f"{out_dir}: cannot make the sweep's folder there "
+                            f"({exc.strerror or exc})") from None  # fmt: skip
     results_dir = out_dir / "results" if results_dir is None else Path(results_dir)
     overrides = dict(overrides or {})
     bad = {"model", "n_z", "objective"} & set(overrides)
@@ -190,11 +221,66 @@ def run_sweep(
         if not synergy_file.is_file():
             raise SynergyError(f"{synergy_file}: synergy matrix not found")
         overrides["synergy_file"] = str(synergy_file)
-    tasks = plan_tasks(
-        grasps, out_dir, results_dir, n_z_values=[int(k) for k in n_z_values],
-        objectives=tuple(objectives), include_full=include_full, overrides=overrides,
-        save_results=save_results,
-    )  # fmt: skip
+    folders = (out_dir, out_dir / "rows", results_dir)
+    with sweep_lock(out_dir):
+        remove_leftovers(folders)
+        try:
+            tasks = plan_tasks(
+                grasps, out_dir, results_dir, n_z_values=[int(k) for k in n_z_values],
+                objectives=tuple(objectives), include_full=include_full, overrides=overrides,
+                save_results=save_results,
+            )  # fmt: skip
+            return solve_tasks(tasks, jobs=int(jobs), progress=progress, force=force)
+        finally:  # e.g. after Ctrl-C: the temporary files of the killed workers
+            remove_leftovers(folders)
+
+
+def remove_leftovers(folders) -> None:
+    """Remove what dead processes left: their temporary files in the sweep's folders and
+    the marker folders of their pools."""
+    for folder in folders:
+        remove_stale_temporaries(folder)
+    remove_dead_pool_folders()
+
+
+@contextmanager
+def interrupts_between_rows(bar: ProgressBar | None = None):
+    """Ctrl-C in a sweep that solves in this process: noted, acted on between rows.
+
+    CasADi turns a ``KeyboardInterrupt`` raised inside IPOPT's callbacks into a failed
+    function evaluation (a warning) and IPOPT goes on, so a Ctrl-C would be lost, or
+    worse change the row.  While the block runs, the first SIGINT only sets a flag: the
+    row being solved ends as it would have, is written, and ``check()`` (yielded; call it
+    after each row) raises ``KeyboardInterrupt``.  A second SIGINT raises at once.
+    Installed only in the main thread over Python's default handler (else a no-op).
+    """
+    hits: list[int] = []
+
+    def check() -> None:
+        if hits:
+            raise KeyboardInterrupt
+
+    def note(signum, frame) -> None:
+        hits.append(signum)
+        if len(hits) > 1:
+            raise KeyboardInterrupt
+        if bar is not None:
+            bar.show("interrupted: stopping after this row (Ctrl-C again to stop now)")
+
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):  # fmt: skip
+        yield check
+        return
+    previous = signal.signal(signal.SIGINT, note)
+    try:
+        yield check
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def solve_tasks(tasks: list[SweepTask], *, jobs: int, progress: bool, force: bool):
+    """The rows of ``tasks`` in their order: resumed from their files, or solved (in this
+    process with ``jobs == 1``, else in ``jobs`` workers)."""
     rows: dict[str, SweepRow] = {}
     for t in tasks:
         old = None if force else resumed_row(t)
@@ -206,16 +292,19 @@ def run_sweep(
     try:
         if jobs <= 1 or len(todo) <= 1:
             solver = Solver()
-            for t in todo:
-                bar.show(f"solving {t.stem}")
-                rows[t.stem] = solve_task(t, solver)
-                bar.advance(label(rows[t.stem]))
+            with interrupts_between_rows(bar) as check:
+                for t in todo:
+                    bar.show(f"solving {t.stem}")
+                    rows[t.stem] = solve_task(t, solver)
+                    bar.advance(label(rows[t.stem]))
+                    check()
         else:
-            for row in run_parallel(todo, int(jobs), bar):
-                rows[row.key] = row
+            with closing(run_parallel(todo, jobs, bar)) as solved:
+                for row in solved:
+                    rows[row.key] = row
     finally:
         bar.close()
     return [rows[t.stem] for t in tasks]
 
 
-__all__ = ["OBJECTIVES", "plan_tasks", "resumed_row", "run_sweep", "solve_task"]
+__all__ = ["OBJECTIVES", "plan_tasks", "resumed_row", "run_sweep", "solve_task", "solve_tasks"]
