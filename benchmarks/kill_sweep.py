@@ -1,20 +1,22 @@
 """Kill a sweep at random moments, resume it, and check that nothing is lost, doubled or left.
 
-    python benchmarks/kill_sweep.py [--kills 10] [--jobs 1 2] [--seed 0] [--nodes 3]
-                                    [--n-z 15 11 7 3 1] [--out FOLDER]
+    python benchmarks/kill_sweep.py [--kills 10] [--jobs 1 2] [--seed 0] [--nodes 10]
+                                    [--non-penetration final] [--n-z 15 14 ... 1]
+                                    [--startup 2] [--out FOLDER]
 
 The sweep is ``pingrasp sweep`` of the tripod grasp (a copy of scenarios/tripod.toml with
-``--nodes`` nodes, so that a row takes a fraction of a second), ``--n-z`` and the full
-model, both objectives.  First one uninterrupted run (``--jobs 1``), the reference; then,
-per ``--jobs`` value, a fresh folder in which the sweep is started ``--kills`` times and
-killed with SIGKILL (the sweep's own process only) after a random time between 0.3 s
-and 80 % of the reference's wall time, then resumed to the end.  After every kill: no
-process of the sweep's session may be left after 10 s (the workers and multiprocessing's
-resource tracker die with their parent).  At the end: every row exactly once (one file
-per row, no other file), each identical to the reference's but for times, pids and the
-finishing date; no temporary file left in the sweep's folders and no pool folder of a
-killed sweep left in the temporary directory.  Prints one line per kill and a verdict;
-exit 1 when a check fails.  Linux only (it reads /proc).
+``--nodes`` nodes and ``--non-penetration``, by default "final", whose rows take about a
+second), ``--n-z`` and the full model, both objectives (32 rows by default). First one
+uninterrupted run (``--jobs 1``), the reference; then, per ``--jobs`` value, a fresh folder
+in which the sweep is started ``--kills`` times and killed with SIGKILL (the sweep's own
+process only) after a random time between 0.3 s and the start-up time plus 80 % of the time
+the rows still to do took in the reference (so that most kills land while rows are solved),
+then resumed to the end. After every kill: no process of the sweep's session may be left
+after 10 s (the workers and multiprocessing's resource tracker die with their parent). At
+the end: every row exactly once (one file per row, no other file), each identical to the
+reference's but for times, pids and the finishing date; no temporary file left in the
+sweep's folders and no pool folder of a killed sweep left in the temporary directory. Prints
+one line per kill and a verdict; exit 1 when a check fails. Linux only (it reads /proc).
 
 The helpers (:func:`session_processes`, :func:`wait_gone`, :func:`comparable`, ...) are
 used by tests/test_sweep_interrupt.py as well.
@@ -41,12 +43,14 @@ TEMPORARY = re.compile(r"(^\..+\.\d+\.[0-9a-f]{12}\.tmp$)|(\.tmp$)|(\.tmp\.)")
 VOLATILE = ("time", "pid", "finished", "date")
 
 
-def scenario_file(folder: Path, nodes: int) -> Path:
-    """scenarios/tripod.toml with ``nodes`` nodes, written into ``folder``."""
+def scenario_file(folder: Path, nodes: int, non_penetration: str = "off") -> Path:
+    """scenarios/tripod.toml with ``nodes`` nodes and ``non_penetration``, into ``folder``."""
     text = (REPO / "scenarios" / "tripod.toml").read_text(encoding="utf-8")
     text, n = re.subn(r"(?m)^nodes = \d+$", f"nodes = {int(nodes)}", text)
-    assert n == 1, "scenarios/tripod.toml has no 'nodes = N' line"
-    path = folder / f"tripod_{nodes}_nodes.toml"
+    text, m = re.subn(r'(?m)^non_penetration = "\w+"$', f'non_penetration = "{non_penetration}"',
+                      text)  # fmt: skip
+    assert n == m == 1, "scenarios/tripod.toml has no 'nodes = N' or 'non_penetration' line"
+    path = folder / f"tripod_{nodes}_nodes_{non_penetration}.toml"
     path.write_text(text, encoding="utf-8")
     return path
 
@@ -163,13 +167,15 @@ def run_to_end(cmd: list[str], log: Path, timeout: float = 900) -> tuple[int, fl
     return rc, time.monotonic() - t0
 
 
-def killed_runs(cmd, out: Path, log: Path, kills: int, span: tuple[float, float], rng):
-    """Start and SIGKILL the sweep ``kills`` times; one dict per attempt."""
+def killed_runs(cmd, out: Path, log: Path, kills: int, timing: tuple[float, float, int], rng):
+    """Start and SIGKILL the sweep ``kills`` times; one dict per attempt.  ``timing``: the
+    reference's wall time, start-up time [s] and rows."""
+    wall, startup, total = timing
     report = []
     for k in range(kills):
         before = len(list((out / "rows").glob("*.json"))) if (out / "rows").is_dir() else 0
         proc = start(cmd, log)
-        delay = rng.uniform(*span)
+        delay = rng.uniform(0.3, startup + 0.8 * (wall - startup) * (total - before) / total)
         try:
             rc = proc.wait(timeout=delay)  # finished before the kill
         except subprocess.TimeoutExpired:
@@ -192,8 +198,10 @@ def parse_args(argv=None):
     p.add_argument("--kills", type=int, default=10)
     p.add_argument("--jobs", type=int, nargs="+", default=[1, 2])
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--nodes", type=int, default=3)
-    p.add_argument("--n-z", type=int, nargs="+", default=[15, 11, 7, 3, 1])
+    p.add_argument("--nodes", type=int, default=10)
+    p.add_argument("--non-penetration", default="final", help="off, final or all")
+    p.add_argument("--n-z", type=int, nargs="+", default=list(range(15, 0, -1)))
+    p.add_argument("--startup", type=float, default=2.0, help="start-up time of a sweep [s]")
     p.add_argument("--out", type=Path, default=None, help="work folder (default: a temporary one)")
     return p.parse_args(argv)
 
@@ -203,7 +211,7 @@ def main(argv=None) -> int:
     rng = random.Random(args.seed)
     work = args.out or Path(tempfile.mkdtemp(prefix="pingrasp-kill-"))
     work.mkdir(parents=True, exist_ok=True)
-    scenario, log = scenario_file(work, args.nodes), work / "sweeps.log"
+    scenario, log = scenario_file(work, args.nodes, args.non_penetration), work / "sweeps.log"
     rc, wall = run_to_end(sweep_command(scenario, work / "reference", 1, args.n_z), log)
     reference = rows_of(work / "reference")
     print(f"reference: {len(reference)} rows in {wall:.1f} s (exit {rc}); work folder {work}")
@@ -211,7 +219,8 @@ def main(argv=None) -> int:
     for jobs in args.jobs:
         out = work / f"killed_jobs{jobs}"
         cmd = sweep_command(scenario, out, jobs, args.n_z)
-        report = killed_runs(cmd, out, log, args.kills, (0.3, max(0.5, 0.8 * wall)), rng)
+        timing = (wall, args.startup, len(reference))
+        report = killed_runs(cmd, out, log, args.kills, timing, rng)
         for r in report:
             print(f"  jobs {jobs} kill {r['kill']:2d} after {r['after_s']:5.2f} s: rows "
                   f"{r['rows_before']:2d} -> {r['rows_after']:2d}, "
@@ -225,7 +234,9 @@ def main(argv=None) -> int:
         temps, pools = temporaries(out), pool_folders(r["pid"] for r in report)
         ok = rc == 0 and not diff and not left and not temps and not pools
         failures += not ok
-        print(f"jobs {jobs}: resumed to the end (exit {rc}); {len(rows_of(out))} rows, "
+        killed = sum(r["exit"] is None for r in report)
+        print(f"jobs {jobs}: {killed} of {len(report)} runs killed (the others ended first); "
+              f"resumed to the end (exit {rc}); {len(rows_of(out))} rows, "
               f"{len(diff)} differences from the reference, {len(left)} kills left processes, "
               f"{len(temps)} temporary files and {len(pools)} pool folders left: "
               + ("OK" if ok else "FAILED"))  # fmt: skip
