@@ -4,8 +4,9 @@
 resource tracker die with it) and the resumed sweep gives every row exactly once, equal
 (but for times and pids) to an uninterrupted run; Ctrl-C (SIGINT to the process group)
 ends a sweep within seconds with exit code 130, every finished row kept and no temporary
-file left.  The tripod grasp with 3 nodes (rows of a fraction of a second); the helpers
-are benchmarks/kill_sweep.py's, which does the same with 10 random kills.
+file left.  The tripod grasp with non-penetration at its final node (rows of about half a
+second, most of it in IPOPT, where CasADi swallows a KeyboardInterrupt); the helpers are
+benchmarks/kill_sweep.py's, which does the same with 10 random kills.
 """
 
 from __future__ import annotations
@@ -25,14 +26,14 @@ ks = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(ks)
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads /proc")
-N_Z = tuple(range(15, 0, -1))  # 15 x 2 synergy rows + 2 full-model rows
+N_Z = (15, 12, 9, 6, 3, 1)  # 6 x 2 synergy rows + 2 full-model rows
 
 
 @pytest.fixture(scope="module")
 def work(tmp_path_factory):
     """The scenario file and an uninterrupted run's rows (the reference)."""
     folder = tmp_path_factory.mktemp("interrupt")
-    scenario = ks.scenario_file(folder, nodes=3)
+    scenario = ks.scenario_file(folder, nodes=10, non_penetration="final")
     cmd = ks.sweep_command(scenario, folder / "reference", 1, N_Z)
     rc, _ = ks.run_to_end(cmd, folder / "reference.log", timeout=600)
     assert rc == 0, (folder / "reference.log").read_text()[-2000:]
@@ -97,7 +98,7 @@ def test_ctrl_c_stops_a_sweep_within_seconds_keeping_its_finished_rows(work, job
     finally:
         ks.kill_session(proc.pid)
     rows = _rows(out)
-    assert len(rows) < 2 * len(N_Z) + 2, "it stopped before the end"
+    assert len(rows) <= len(kept) + jobs + 1, "it stopped at once (at most the rows running)"
     assert {k: rows[k] for k in kept} == kept, "every row finished before Ctrl-C is kept"
     for name, text in rows.items():  # and the rows are right (the one solved as Ctrl-C came)
         assert ks.comparable(json.loads(text)) == ks.comparable(reference[name]), name
