@@ -2,7 +2,7 @@
 
     python benchmarks/kill_sweep.py [--kills 10] [--jobs 1 2] [--seed 0] [--nodes 10]
                                     [--non-penetration final] [--n-z 15 14 ... 1]
-                                    [--startup 2] [--out FOLDER]
+                                    [--startup 3] [--out FOLDER]
 
 The sweep is ``pingrasp sweep`` of the tripod grasp (a copy of scenarios/tripod.toml with
 ``--nodes`` nodes and ``--non-penetration``, by default "final", whose rows take about a
@@ -201,7 +201,7 @@ def parse_args(argv=None):
     p.add_argument("--nodes", type=int, default=10)
     p.add_argument("--non-penetration", default="final", help="off, final or all")
     p.add_argument("--n-z", type=int, nargs="+", default=list(range(15, 0, -1)))
-    p.add_argument("--startup", type=float, default=2.0, help="start-up time of a sweep [s]")
+    p.add_argument("--startup", type=float, default=3.0, help="start-up time of a sweep [s]")
     p.add_argument("--out", type=Path, default=None, help="work folder (default: a temporary one)")
     return p.parse_args(argv)
 
