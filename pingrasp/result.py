@@ -41,7 +41,9 @@ class GraspResult:
 
     ``status`` is IPOPT's return status; ``converged`` is pingrasp's own verdict
     (J1 <= 1e-12 m^2, for J1 + J2 also |J2| <= 1e-10, and every constraint held to
-    1e-8), independent of IPOPT's.
+    1e-8), independent of IPOPT's; from a :class:`~pingrasp.study.solver.Solver`
+    with non-interpenetration on it also needs coal's check of the grasp
+    (``info["nlp_converged"]`` keeps the NLP's verdict, ``info["coal_check"]`` the check).
     ``verification`` holds coal's independent distances (see
     :mod:`pingrasp.analysis.verify`), ``quality`` the grasp analysis
     (:mod:`pingrasp.analysis.quality`), ``info`` how the solve ran (and, from a

@@ -45,11 +45,13 @@ def test_quick_benchmark_writes_its_table_and_csv(tmp_path):
     assert headings == list(SECTIONS)
     assert "CPU: " in text and "pingrasp commit " in text and "casadi " in text
     assert "--quick" in text
-    # the targets table states a verdict for every target
+    # the targets table states a verdict for every target; the full/synergy price is reported
     targets = text.split("## Targets")[1].split("\n## ")[0]
     rows = [r for r in targets.splitlines() if r.startswith("| ") and "---" not in r][1:]
     assert len(rows) >= 6
-    assert all(any(v in r for v in ("PASS", "FAIL", "n/a")) for r in rows), rows
+    verdicts = [r.split(" | ")[2] for r in rows]
+    assert all(v in ("PASS", "FAIL", "n/a", "reported") for v in verdicts), rows
+    assert [r for r in rows if "price of the full model" in r][0].split(" | ")[2] == "reported"
 
     with (out.with_suffix(".csv")).open() as f:
         records = list(csv.DictReader(f))

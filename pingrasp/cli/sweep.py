@@ -60,29 +60,30 @@ def run(args) -> int:
     if n_z_values and synergy_file is None:
         check_synergies(scenarios, n_z_values[0])
     mod = library_module("study.sweep", "pingrasp sweep")
-    t0 = time.perf_counter()
-    rows = mod.run_sweep(
-        grasps=tuple(args.grasps),
-        out_dir=out,
-        n_z_values=n_z_values,
-        objectives=tuple(args.objectives),
-        include_full=not args.no_full,
-        synergy_file=None if synergy_file is None else str(synergy_file),
-        jobs=args.jobs,
-        progress=True,
-    )
-    wall = time.perf_counter() - t0
-    done = sum(bool(r.converged) for r in rows)
-    failed = [r.key for r in rows if r.error]
-    resumed = sum(bool(r.resumed) for r in rows)
-    print(
-        f"{len(rows)} rows ({resumed} resumed from {out / 'rows'}), {done} converged, "
-        f"{len(failed)} raised an error; {wall:.1f} s"
-    )
-    for key in failed:
-        print(f"  error in {key} (see its row file)")
-    mod.make_tables(rows, out, meta={"jobs": args.jobs, "wall_time_s": wall})
-    plot = mod.objectives_plot(rows, out / "objectives.png")
+    with mod.sweep_lock(out):  # rows, tables and plot: no other sweep in between
+        t0 = time.perf_counter()
+        rows = mod.run_sweep(
+            grasps=tuple(args.grasps),
+            out_dir=out,
+            n_z_values=n_z_values,
+            objectives=tuple(args.objectives),
+            include_full=not args.no_full,
+            synergy_file=None if synergy_file is None else str(synergy_file),
+            jobs=args.jobs,
+            progress=True,
+        )
+        wall = time.perf_counter() - t0
+        done = sum(bool(r.converged) for r in rows)
+        failed = [r.key for r in rows if r.error]
+        resumed = sum(bool(r.resumed) for r in rows)
+        print(
+            f"{len(rows)} rows ({resumed} resumed from {out / 'rows'}), {done} converged, "
+            f"{len(failed)} raised an error; {wall:.1f} s"
+        )
+        for key in failed:
+            print(f"  error in {key} (see its row file)")
+        mod.make_tables(rows, out, meta={"jobs": args.jobs, "wall_time_s": wall})
+        plot = mod.objectives_plot(rows, out / "objectives.png")
     for grasp in dict.fromkeys(r.grasp for r in rows):
         print(f"table {grasp}: {out / (grasp + '.md')}  (and {grasp}.csv)")
     print(f"summary: {out / 'summary.json'}")
