@@ -460,3 +460,239 @@ def test_no_matching_rows(santello, hands):
     assert "nonsense" in msg and "thumb_cmc_abduction" in msg
     with pytest.raises(SynergyError, match=r"the spec maps to: none"):
         map_onto_hand(santello, _hand_with(hands, {}))
+
+
+# -- files that are not what their name says (issue 14): one SynergyError naming the file --------
+
+
+def _one_line_synergy_error(read, path: Path, *fragments: str) -> str:
+    with pytest.raises(SynergyError) as e:
+        read(path)
+    msg = str(e.value)
+    assert "\n" not in msg and str(path) in msg, msg
+    for f in fragments:
+        assert f in msg, msg
+    return msg
+
+
+@pytest.mark.parametrize(
+    "name, content, fragments",
+    [
+        ("fake.mat", b"this is not a MATLAB file\n" * 8, ["not a readable MATLAB .mat file"]),
+        ("empty.mat", b"", ["not a readable MATLAB .mat file"]),
+        ("zip.npz", b"PK\x03\x04 not really a zip archive", ["not an .npz archive"]),
+        ("text.npz", b"joint,mean_rad,pc1\n", ["not an .npz archive", "first bytes"]),
+        ("empty.npz", b"", ["the file is empty"]),
+        ("empty.npy", b"", ["the file is empty"]),
+        ("text.npy", b"1 2 3\n4 5 6\n", ["not an .npy array", "first bytes"]),
+        ("cut.npy", b"\x93NUMPY\x01\x00", ["not an .npy array"]),
+        ("empty.csv", b"", ["the file is empty"]),
+        ("comments.csv", b"# only a comment\n\n", ["the file is empty"]),
+        ("utf16.csv", GOOD.encode("utf-16-le"), ["NUL byte", "not a CSV"]),
+        ("random.csv", bytes(range(256)) * 4, ["not a text (UTF-8) CSV file"]),
+    ],
+)
+def test_garbage_files_are_one_line_errors(tmp_path, name, content, fragments):
+    p = tmp_path / name
+    p.write_bytes(content)
+    _one_line_synergy_error(read_synergies, p, *fragments)
+
+
+def test_a_folder_of_garbage_mat_files(tmp_path):
+    (tmp_path / "S_matrix.mat").write_bytes(b"MATLAB 5.0 MAT-file, garbage" + bytes(200))
+    (tmp_path / "qm.mat").write_bytes(b"garbage")
+    msg = _one_line_synergy_error(read_synergies, tmp_path, "not a readable MATLAB .mat file")
+    assert "S_matrix.mat" in msg
+    scipy.io.savemat(tmp_path / "S_matrix.mat", {"S": np.eye(20, 3)})
+    _one_line_synergy_error(read_synergies, tmp_path, "qm.mat", "not a readable MATLAB")
+
+
+def test_numpy_files_of_the_wrong_kind(tmp_path, synthetic):
+    objects = tmp_path / "objects.npy"
+    np.save(objects, np.array([[0.1, "a"], [0.2, "b"]], dtype=object), allow_pickle=True)
+    (tmp_path / "objects.joints.txt").write_text("a\nb\n")
+    _one_line_synergy_error(read_synergies, objects, "Python objects", "dtype object")
+    # an .npz named .npy and an .npy named .npz
+    npz = save_synergies(synthetic, tmp_path / "s.npz")
+    as_npy = tmp_path / "zip.npy"
+    as_npy.write_bytes(npz.read_bytes())
+    _one_line_synergy_error(read_synergies, as_npy, "an .npz archive (zip), not an .npy array")
+    npy = save_synergies(synthetic, tmp_path / "s.npy")
+    as_npz = tmp_path / "array.npz"
+    as_npz.write_bytes(npy.read_bytes())
+    _one_line_synergy_error(read_synergies, as_npz, "an .npy array, not an .npz archive")
+    # members of the wrong type or shape
+    names = np.array(SYNGRASP_JOINTS)
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, joint_names=names, mean=synthetic.mean, components=synthetic.components,
+             variance=np.array(["big"] * 15))  # fmt: skip
+    _one_line_synergy_error(read_synergies, bad, "array 'variance' of dtype <U3")
+    np.savez(bad, joint_names=names, mean=synthetic.mean, components=synthetic.components,
+             variance=np.ones(4))  # fmt: skip
+    _one_line_synergy_error(read_synergies, bad, "variance has 4 entries, expected 15")
+    np.savez(bad, joint_names=names, mean=synthetic.mean[:5], components=synthetic.components)
+    _one_line_synergy_error(read_synergies, bad, "mean has shape (5,), expected (20,)")
+    np.savez(bad, joint_names=names, mean=synthetic.mean, components=synthetic.components + 1j)
+    _one_line_synergy_error(read_synergies, bad, "array 'components' of dtype complex128")
+    np.savez(bad, joint_names=np.array([{"a": 1}], dtype=object), mean=[0.0], components=[[1.0]])
+    _one_line_synergy_error(read_synergies, bad, "array 'joint_names' holds Python objects")
+
+
+def test_mat_of_the_wrong_kind(tmp_path):
+    p = tmp_path / "S_matrix.mat"
+    scipy.io.savemat(p, {"S": np.zeros((20, 2, 2))})
+    scipy.io.savemat(tmp_path / "qm.mat", {"qm": np.zeros(20)})
+    _one_line_synergy_error(read_synergies, tmp_path, "S has shape (20, 2, 2)")
+    scipy.io.savemat(p, {"S": np.array(["text"])})
+    _one_line_synergy_error(read_synergies, tmp_path, "variable 'S' of type <U4")
+    scipy.io.savemat(p, {"S": np.eye(20, 15).T})
+    _one_line_synergy_error(read_synergies, tmp_path, "S has shape (15, 20)", "looks transposed")
+
+
+def test_transposed_components(synthetic):
+    with pytest.raises(SynergyError, match=r"expected \(20, k\) \(transposed\? the rows are"):
+        SynergyBasis(synthetic.joint_names, synthetic.mean, synthetic.components.T)
+
+
+# -- the CSV header ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "header, fragments",
+    [
+        ("joint,pc1,pc2", ["column 2: header label 'pc1' where 'mean_rad' (the mean posture)"]),
+        ("joint,mean_rad,pc1,banana", ["column 4: header label 'banana' where 'pc2'"]),
+        ("name,mean_rad,pc1,pc2", ["column 1: header label 'name' where 'joint'"]),
+        ("joint,mean_rad,pc2,pc1", ["column 3: header label 'pc2' where 'pc1'"]),
+        ("joint,mean,pc1,pc2", ["column 2: header label 'mean'", "joint, mean_rad, pc1, ..."]),
+        ("joint,mean_rad,1,2", ["column 3: header label '1' where 'pc1'"]),
+    ],
+    ids=["no-mean", "bogus-label", "no-joint", "order", "mean-not-mean_rad", "numbers"],
+)
+def test_csv_header_must_name_the_columns(tmp_path, header, fragments):
+    width = header.count(",") + 1
+    rows = [f"{j},{', '.join(str(float(i == r)) for i in range(width - 1))}" for r, j in
+            enumerate("ab")]  # fmt: skip
+    p = tmp_path / "h.csv"
+    p.write_text("\n".join([header, *rows]) + "\n")
+    msg = _one_line_synergy_error(load_csv, p, "line 1", *fragments)
+    assert header.replace(",", ", ") in msg  # the header as read
+
+
+def test_csv_header_case_and_spaces_are_accepted(tmp_path):
+    p = tmp_path / "h.csv"
+    p.write_text(" Joint , MEAN_RAD ,PC1, pc 2\na,0.1,1,0\nb,0.2,0,1\n")
+    basis = load_csv(p)
+    assert basis.joint_names == ["a", "b"] and basis.mean.tolist() == [0.1, 0.2]
+
+
+# -- linearly dependent components ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "columns, fragments",
+    [
+        ([[1, 0, 1], [0, 1, 0], [0, 0, 0]], ["components pc1, pc3", "linearly dependent"]),
+        ([[1, 0, 0], [0, 1, 0], [0, 0, 0]], ["component pc3 (column 3 of S) is a zero column"]),
+        ([[1, 0, 1], [0, 1, 2], [0, 0, 0]], ["components pc1, pc2, pc3", "rank 2 of 3"]),
+        ([[1, 0, 0], [0, 1, 0]], ["3 components on 2 joints cannot be independent"]),
+    ],
+    ids=["duplicated", "zero", "combination", "more-than-joints"],
+)
+def test_dependent_components_are_named(columns, fragments):
+    S = np.array(columns, dtype=float)
+    names = [f"j{i}" for i in range(S.shape[0])]
+    basis = SynergyBasis(names, np.zeros(len(names)), S, None, "src")  # read as given
+    with pytest.raises(SynergyError) as e:
+        basis.check_independent()
+    msg = str(e.value)
+    assert msg.startswith("src: ") and "amplitudes z are not unique" in msg
+    for f in fragments:
+        assert f in msg, msg
+
+
+def test_a_csv_with_a_duplicated_column(tmp_path):
+    p = tmp_path / "dup.csv"
+    rows = ["joint,mean_rad,pc1,pc2,pc3", "a,0,1,0,0", "b,0,0,1,1", "c,0,0,0,0", "d,0,1,1,1"]
+    p.write_text("\n".join(rows) + "\n")
+    _one_line_synergy_error(
+        lambda q: load_csv(q).check_independent(), p, "components pc2, pc3 (columns of S)"
+    )
+
+
+def test_a_solve_refuses_dependent_components(synthetic, hands):
+    S = synthetic.components.copy()
+    S[:, 6] = 0.0
+    basis = SynergyBasis(synthetic.joint_names, synthetic.mean, S, None, "zero7")
+    assert map_onto_hand(basis, hands["hand"]).n_components == 15  # a report maps it
+    with pytest.raises(SynergyError, match=r"^zero7: component pc7 \(column 7 of S\) is a zero"):
+        map_onto_hand(basis, hands["hand"], allow_missing=False)
+
+
+@needs_shared
+def test_the_paper_matrices_are_independent(santello):
+    for name in ("hand", "paradigmatic"):
+        derived = read_synergies(resolve_hand_path(name).with_suffix(".synergies.csv"))
+        assert derived.n_components >= 15
+        assert derived.check_independent() is derived
+    assert santello.check_independent() is santello
+
+
+# -- a matrix that does not cover the hand ------------------------------------------------------
+
+
+def _without_rows(basis: SynergyBasis, *names: str) -> SynergyBasis:
+    keep = [i for i, n in enumerate(basis.joint_names) if n not in names]
+    return SynergyBasis(
+        [basis.joint_names[i] for i in keep], basis.mean[keep], basis.components[keep], None, "19"
+    )
+
+
+def test_a_missing_row_is_an_error_unless_allowed(synthetic, hands):
+    hand = hands["hand"]
+    basis = _without_rows(synthetic, "ring_dip_flexion")
+    with pytest.raises(SynergyError) as e:
+        map_onto_hand(basis, hand, allow_missing=False)
+    msg = str(e.value)
+    assert msg.startswith("19: the synergy matrix has no row for hand joint(s) ring_dip "), msg
+    assert "(reads 'ring_dip_flexion')" in msg and "[synergy_map]" in msg and "\n" not in msg
+    assert "a row of zeros holds a joint still" in msg and "leave the joint(s) out" in msg
+    m = map_onto_hand(basis, hand, allow_missing=["ring_dip"])
+    assert m.missing == ["ring_dip"] and m.unmapped == ["ring_dip"]
+    j = hand.v_index("ring_dip")
+    assert np.all(m.S[j] == 0) and m.mean[j] == hand.rest_posture()[j]
+    # the default (reports such as check-hand) lists it
+    assert map_onto_hand(basis, hand).missing == ["ring_dip"]
+    with pytest.raises(PingraspError, match="no joint named 'ring_dop'.*did you mean 'ring_dip'"):
+        map_onto_hand(basis, hand, allow_missing=["ring_dop"])
+
+
+def test_joints_outside_the_synergy_map_stay_unmapped(santello, hands):
+    base = hands["hand"].spec.synergy_map
+    smap = {j: link for j, link in base.items() if not j.startswith("ring_")}
+    smap["little_mcp_abd"] = SynergyLink("wrist_flexion", 1.0, 0.0)  # not in the matrix
+    hand = _hand_with(hands, smap)
+    with pytest.raises(SynergyError, match=r"hand joint\(s\) little_mcp_abd \(reads 'wrist_"):
+        map_onto_hand(santello, hand, allow_missing=False)
+    m = map_onto_hand(santello, hand, allow_missing=["little_mcp_abd"])  # the ring: the spec's
+    assert m.missing == ["little_mcp_abd"] and len(m.unmapped) == 5
+
+
+def test_the_hands_own_basis_needs_every_joint(hands):
+    hand = hands["hand"]
+    own = read_synergies(resolve_hand_path("hand").with_suffix(".synergies.csv"))
+    assert map_onto_hand(own, hand, allow_missing=False).missing == []
+    short = _without_rows(own, "thumb_ip", "index_dip")
+    with pytest.raises(SynergyError) as e:
+        map_onto_hand(short, hand, allow_missing=False)
+    msg = str(e.value)
+    assert "hand joint(s) index_dip, thumb_ip; a basis of the hand's own joints" in msg
+    # allowed, the 16 components on the 18 rows left are dependent (thumb_ip was one of the
+    # 16 independent rows; the DIP rows are 2/3 of the PIP rows): named as such
+    with pytest.raises(SynergyError, match="linearly dependent .rank 15 of 16 components"):
+        map_onto_hand(short, hand, allow_missing=["thumb_ip", "index_dip"])
+    dips = _without_rows(own, "index_dip", "ring_dip")
+    assert map_onto_hand(dips, hand, allow_missing=["index_dip", "ring_dip"]).missing == [
+        "index_dip",
+        "ring_dip",
+    ]

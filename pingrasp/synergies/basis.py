@@ -10,6 +10,10 @@ posture and an increment of the hand's joint angles are (paper, §2.1)::
     q_{n+1} = F_d(S z_{n+1}, q_n)  (Eq. (3))
 
 so the synergy amplitudes ``z`` [rad] replace the joint angles as unknowns.
+A basis is checked when it is made: real finite numbers, one row per named joint;
+:meth:`SynergyBasis.check_independent` checks that its columns are linearly
+independent (each eigen-posture a new direction, so that ``z`` is unique;
+:data:`RANK_RTOL`), as every solve does when it maps the basis onto its hand.
 """
 
 from __future__ import annotations
@@ -46,6 +50,107 @@ def posture_of(mean: np.ndarray, S: np.ndarray, z, where) -> np.ndarray:
     return mean + S[:, : z.shape[0]] @ z
 
 
+# Components are linearly dependent when a column adds less than this fraction of the
+# matrix's largest singular value as a new direction (a duplicated column, a zero
+# column, a sum of others): the amplitudes z are then not unique (docs: synergies).
+RANK_RTOL = 1e-9
+
+
+def real_array(values, label: str, where) -> np.ndarray:
+    """``values`` as a float array; SynergyError naming ``label`` if they are not real numbers."""
+    try:
+        arr = np.asarray(values)
+        if arr.dtype.kind == "O":  # e.g. a list mixing ints and floats: numbers or not
+            arr = np.array(values, dtype=float)
+    except (TypeError, ValueError):
+        raise fail(where, f"{label} is not an array of real numbers") from None
+    if arr.dtype.kind not in "biuf":  # bool, integers, floats (not complex, text, dates)
+        raise fail(where, f"{label} holds {arr.dtype} values; expected real numbers")
+    return np.array(arr, dtype=float)
+
+
+def check_shapes(names: list[str], mean: np.ndarray, components: np.ndarray, where) -> None:
+    n = len(names)
+    if n == 0:
+        raise fail(where, "the synergy matrix has no rows (no joint names)")
+    if mean.shape != (n,):
+        raise fail(where, f"mean has shape {mean.shape}, expected ({n},) for {n} joints")
+    if components.ndim != 2 or components.shape[0] != n:
+        flipped = components.ndim == 2 and components.shape[1] == n
+        hint = " (transposed? the rows are the joints)" if flipped else ""
+        raise fail(where, f"components have shape {components.shape}, expected ({n}, k){hint}")
+    if components.shape[1] < 1:
+        raise fail(where, "the synergy matrix has no components (columns)")
+
+
+def check_names(names: list[str], where) -> None:
+    blank = [i + 1 for i, name in enumerate(names) if not name.strip()]
+    if blank:
+        raise fail(where, f"empty joint name in row(s) {blank}")
+    seen: dict[str, int] = {}
+    for i, name in enumerate(names):
+        if name in seen:
+            raise fail(where, f"duplicate joint name {name!r} (rows {seen[name] + 1} and {i + 1})")
+        seen[name] = i
+
+
+def check_variance(variance: np.ndarray, k: int, where) -> None:
+    if variance.shape != (k,):
+        raise fail(where, f"variance has {variance.size} entries, expected {k}")
+    if not np.all(np.isfinite(variance)):
+        raise fail(where, "variance has non-finite entries")
+    tol = 1e-12 * max(1.0, float(np.max(np.abs(variance))))
+    up = np.nonzero(np.diff(variance) > tol)[0]
+    if up.size:
+        i = int(up[0])
+        raise fail(
+            where,
+            f"components are not ordered by decreasing variance: component {i + 2} "
+            f"has variance {variance[i + 1]} > {variance[i]} of component {i + 1}",
+        )
+
+
+def dependent_components(S: np.ndarray, rtol: float = RANK_RTOL) -> list[int]:
+    """The first linearly dependent set of columns of ``S`` (0-based), [] if they are independent.
+
+    Columns are added in order; the first one that adds no new direction (a singular
+    value <= ``rtol`` times S's largest) closes the set: the columns with weight in
+    the null vector of the columns so far (one index: a zero column).
+    """
+    n, k = S.shape
+    sv = np.linalg.svd(S, compute_uv=False)
+    scale = float(sv[0]) if sv.size else 0.0
+    if k <= n and scale > 0 and sv[-1] > rtol * scale:
+        return []
+    for j in range(1, k + 1):
+        _, s, vt = np.linalg.svd(S[:, :j], full_matrices=True)
+        if s.size < j or s[-1] <= rtol * scale:
+            v = np.abs(vt[-1])
+            return [int(i) for i in np.nonzero(v > 1e-6 * v.max())[0]]
+    return []  # pragma: no cover - the full matrix was found deficient above
+
+
+def check_rank(S: np.ndarray, where) -> None:
+    """SynergyError naming the components of ``S`` that are linearly dependent (if any)."""
+    dep = dependent_components(S)
+    if not dep:
+        return
+    n, k = S.shape
+    sv = np.linalg.svd(S, compute_uv=False)
+    rank = int(np.sum(sv > RANK_RTOL * sv[0])) if sv.size and sv[0] > 0 else 0
+    names = ", ".join(f"pc{i + 1}" for i in dep)
+    if len(dep) == 1:
+        what = f"component {names} (column {dep[0] + 1} of S) is a zero column"
+    else:
+        what = f"components {names} (columns of S) are linearly dependent"
+    more = f"; {k} components on {n} joints cannot be independent" if k > n else ""
+    raise fail(
+        where,
+        f"{what} (rank {rank} of {k} components{more}): each eigen-posture must add a "
+        "direction, else the synergy amplitudes z are not unique; remove or fix the column",
+    )
+
+
 @dataclass(eq=False)
 class SynergyBasis:
     """A synergy matrix on the joints of the hand it was measured on.
@@ -55,7 +160,8 @@ class SynergyBasis:
     by decreasing variance; ``variance`` (k,) the variance (eigenvalue) of each
     component if the file gives it, else None; ``source`` the file read (or a
     description).  A posture is ``q = qm + S[:, :n_z] z`` [rad], an increment
-    ``u = S[:, :n_z] z`` (paper Eq. (2)).
+    ``u = S[:, :n_z] z`` (paper Eq. (2)).  Made only valid: anything else is a
+    SynergyError naming ``source`` (and the joint or components).
     """
 
     joint_names: list[str]
@@ -67,27 +173,10 @@ class SynergyBasis:
     def __post_init__(self) -> None:
         where = self.source
         self.joint_names = [str(n) for n in self.joint_names]
-        self.mean = np.array(self.mean, dtype=float)
-        self.components = np.array(self.components, dtype=float)
-        n = len(self.joint_names)
-        if n == 0:
-            raise fail(where, "the synergy matrix has no rows (no joint names)")
-        if self.mean.shape != (n,):
-            raise fail(where, f"mean has shape {self.mean.shape}, expected ({n},) for {n} joints")
-        if self.components.ndim != 2 or self.components.shape[0] != n:
-            raise fail(where, f"components have shape {self.components.shape}, expected ({n}, k)")
-        if self.components.shape[1] < 1:
-            raise fail(where, "the synergy matrix has no components (columns)")
-        blank = [i + 1 for i, name in enumerate(self.joint_names) if not name.strip()]
-        if blank:
-            raise fail(where, f"empty joint name in row(s) {blank}")
-        seen: dict[str, int] = {}
-        for i, name in enumerate(self.joint_names):
-            if name in seen:
-                raise fail(
-                    where, f"duplicate joint name {name!r} (rows {seen[name] + 1} and {i + 1})"
-                )
-            seen[name] = i
+        self.mean = real_array(self.mean, "mean", where)
+        self.components = real_array(self.components, "components", where)
+        check_shapes(self.joint_names, self.mean, self.components, where)
+        check_names(self.joint_names, where)
         for label, arr in (("mean", self.mean), ("components", self.components)):
             bad = np.argwhere(~np.isfinite(arr))
             if bad.size:
@@ -96,22 +185,8 @@ class SynergyBasis:
                     where, f"{label} of joint {self.joint_names[r]!r} is not finite ({arr[r]})"
                 )
         if self.variance is not None:
-            self.variance = np.array(self.variance, dtype=float).reshape(-1)
-            k = self.components.shape[1]
-            if self.variance.shape != (k,):
-                raise fail(where, f"variance has {self.variance.size} entries, expected {k}")
-            if not np.all(np.isfinite(self.variance)):
-                raise fail(where, "variance has non-finite entries")
-            tol = 1e-12 * max(1.0, float(np.max(np.abs(self.variance))))
-            up = np.nonzero(np.diff(self.variance) > tol)[0]
-            if up.size:
-                i = int(up[0])
-                raise fail(
-                    where,
-                    f"components are not ordered by decreasing variance: component {i + 2} "
-                    f"has variance {self.variance[i + 1]} > {self.variance[i]} "
-                    f"of component {i + 1}",
-                )
+            self.variance = real_array(self.variance, "variance", where).reshape(-1)
+            check_variance(self.variance, self.components.shape[1], where)
 
     @property
     def n_joints(self) -> int:
@@ -140,3 +215,12 @@ class SynergyBasis:
     def posture(self, z) -> np.ndarray:
         """q = qm + S[:, :len(z)] z [rad] on the matrix's joints."""
         return posture_of(self.mean, self.components, z, self.source)
+
+    def check_independent(self) -> SynergyBasis:
+        """This basis if its components are linearly independent; else SynergyError naming them.
+
+        Not checked at construction: a solve checks it when it maps the basis onto its
+        hand, after the rows the hand needs (a missing row is named as such first).
+        """
+        check_rank(self.components, self.source)
+        return self

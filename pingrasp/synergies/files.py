@@ -3,12 +3,18 @@
 Formats (chosen by suffix, see :func:`read_synergies`):
 
 - ``.csv``: one row per joint, ``joint, mean_rad, pc1, ..., pcK`` (a header row
-  is optional, ``#`` comment lines and blank lines are skipped);
+  is optional and, when present, must name these columns; ``#`` comment lines and
+  blank lines are skipped);
 - ``.npy``: an array (n, 1 + k) = [mean | components], the joint names from a
   sidecar ``<stem>.joints.txt`` (one per line) or the ``joint_names=`` argument;
 - ``.npz``: arrays ``joint_names``, ``mean``, ``components`` (optional ``variance``);
 - ``.mat`` or a directory: SynGrasp's own ``S_matrix.mat`` (variable ``S``) and
   ``qm.mat`` (variable ``qm``), whose rows are the joints :data:`SYNGRASP_JOINTS`.
+
+A file that is not what its suffix says (an empty file, text named .npz, binary
+bytes named .csv, an object array, a damaged .mat) is a one-line SynergyError
+naming the file and what is wrong, never the parser's exception; the matrix read
+is then checked as a :class:`SynergyBasis` (shapes, finite values).
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..exceptions import SynergyError
 from .basis import SynergyBasis, fail
 
 # The row order of SynGrasp's synergy files (S_matrix.mat, qm.mat): the 20 joints
@@ -66,32 +73,83 @@ def _is_number(cell: str) -> bool:
     return True
 
 
-def load_csv(path: str | Path) -> SynergyBasis:
-    """Read ``joint, mean_rad, pc1, ..., pcK`` rows (the layout of santello_synergies.csv).
+def csv_header(k: int) -> list[str]:
+    """The header of a CSV synergy file with k components: joint, mean_rad, pc1, ..., pcK."""
+    return ["joint", CSV_MEAN_COLUMN] + [f"pc{j + 1}" for j in range(k)]
 
-    A header row (recognised by a non-numeric second cell) is optional; cells may
-    carry surrounding whitespace; blank lines and lines starting with ``#`` are
-    skipped.  Ragged rows, empty or non-numeric cells, NaN/inf and duplicate joint
-    names are errors naming the file, line and column.  A CSV carries no variances.
-    """
-    path = Path(path)
+
+def _label(cell: str) -> str:
+    return "".join(cell.split()).lower()  # "  Mean_Rad " and "PC 1" read as mean_rad, pc1
+
+
+def _check_header(path: Path, lineno: int, cells: list[str]) -> None:
+    """The header must be ``joint, mean_rad, pc1, ..., pcK`` (case and spaces aside)."""
+    expected = csv_header(len(cells) - 2)
+    for col, (cell, want) in enumerate(zip(cells, expected, strict=True), start=1):
+        if _label(cell) != want:
+            what = " (the mean posture)" if want == CSV_MEAN_COLUMN else ""
+            raise fail(
+                path,
+                f"line {lineno}, column {col}: header label {cell!r} where {want!r}{what} is "
+                f"expected; the header must read joint, {CSV_MEAN_COLUMN}, pc1, ..., "
+                f"pc{len(cells) - 2}, this one reads: {', '.join(cells)}",
+            )
+
+
+def _csv_lines(path: Path):
+    """(line number, cells) of the CSV's rows: blank and ``#`` lines skipped, cells stripped."""
     try:
         text = path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:
         raise fail(path, f"not a text (UTF-8) CSV file: {exc}") from None
     except OSError as exc:
         raise fail(path, f"cannot read: {exc.strerror or exc}") from None
+    if "\x00" in text:
+        line = text[: text.index("\x00")].count("\n") + 1
+        raise fail(path, f"line {line}: a NUL byte: a binary file (or UTF-16 text), not a CSV")
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        if line.strip() and not line.lstrip().startswith("#"):
+            yield lineno, [c.strip() for c in next(csv.reader([line]))]
+
+
+def _csv_values(path: Path, lineno: int, cells: list[str], header) -> list[float]:
+    values = []
+    for col, cell in enumerate(cells[1:], start=2):
+        label = f"column {col}" + (f" ({header[col - 1]!r})" if header else "")
+        if not cell:
+            raise fail(path, f"line {lineno}, {label}: empty cell")
+        try:
+            v = float(cell)
+        except ValueError:
+            raise fail(path, f"line {lineno}, {label}: {cell!r} is not a number") from None
+        if not math.isfinite(v):
+            raise fail(path, f"line {lineno}, {label}: {cell!r} is not finite")
+        values.append(v)
+    return values
+
+
+def _is_header(cells: list[str]) -> bool:
+    return _label(cells[0]) == "joint" or not any(_is_number(c) for c in cells[1:])
+
+
+def load_csv(path: str | Path) -> SynergyBasis:
+    """Read ``joint, mean_rad, pc1, ..., pcK`` rows (the layout of santello_synergies.csv).
+
+    A header row (its first cell ``joint``, or no number after it) is optional; when
+    present it must read ``joint, mean_rad, pc1, ..., pcK`` (case and spaces
+    aside).  Cells may carry surrounding whitespace; blank lines and lines starting
+    with ``#`` are skipped.  A wrong header label, ragged rows, empty or non-numeric
+    cells, NaN/inf, duplicate joint names and binary content are errors naming the
+    file, line and column.  A CSV carries no variances.
+    """
+    path = Path(path)
     header: list[str] | None = None
-    width: int | None = None
-    width_line = 0
+    width, width_line = 0, 0
     names: list[str] = []
     rows: list[list[float]] = []
     first_line: dict[str, int] = {}
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        if not line.strip() or line.lstrip().startswith("#"):
-            continue
-        cells = [c.strip() for c in next(csv.reader([line]))]
-        if width is None:
+    for lineno, cells in _csv_lines(path):
+        if not width:
             width, width_line = len(cells), lineno
             if width < 3:
                 raise fail(
@@ -99,7 +157,8 @@ def load_csv(path: str | Path) -> SynergyBasis:
                     f"line {lineno}: {width} column(s); expected joint, {CSV_MEAN_COLUMN}, "
                     "pc1, ..., pcK (at least 3 columns)",
                 )
-            if not any(_is_number(c) for c in cells[1:]):  # a header row
+            if _is_header(cells):
+                _check_header(path, lineno, cells)
                 header = cells
                 continue
         if len(cells) != width:
@@ -124,24 +183,79 @@ def load_csv(path: str | Path) -> SynergyBasis:
                 f"(first on line {first_line[name]})",
             )
         first_line[name] = lineno
-        values = []
-        for col, cell in enumerate(cells[1:], start=2):
-            label = f"column {col}" + (f" ({header[col - 1]!r})" if header else "")
-            if not cell:
-                raise fail(path, f"line {lineno}, {label}: empty cell")
-            try:
-                v = float(cell)
-            except ValueError:
-                raise fail(path, f"line {lineno}, {label}: {cell!r} is not a number") from None
-            if not math.isfinite(v):
-                raise fail(path, f"line {lineno}, {label}: {cell!r} is not finite")
-            values.append(v)
+        rows.append(_csv_values(path, lineno, cells, header))
         names.append(name)
-        rows.append(values)
     if not rows:
-        raise fail(path, "no data rows (expected joint, mean_rad, pc1, ..., pcK)")
+        what = "no data rows" if width else "the file is empty (no rows, or only comments)"
+        raise fail(path, f"{what}; expected rows joint, mean_rad, pc1, ..., pcK")
     data = np.array(rows, dtype=float)
     return SynergyBasis(names, data[:, 0], data[:, 1:], None, str(path))
+
+
+def _why(exc: BaseException) -> str:
+    """An exception of a file parser as one short line: its type and message."""
+    text = " ".join(str(exc).split())
+    text = text if len(text) <= 160 else text[:157] + "..."
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _check_real(arr: np.ndarray, label: str, where) -> None:
+    if arr.dtype.kind not in "biuf":  # bool, integers, floats
+        raise fail(where, f"{label} of dtype {arr.dtype}; expected real numbers")
+
+
+NPY_MAGIC, ZIP_MAGIC = b"\x93NUMPY", b"PK"
+
+
+def _objects_refused(where, what: str) -> SynergyError:
+    return fail(
+        where,
+        f"{what} holds Python objects (dtype object, a pickle), which pingrasp does not "
+        "load; save real numbers (dtype float)",
+    )
+
+
+def _load_numpy(path: Path, what: str):
+    """np.load without pickles: an array or an NpzFile; SynergyError naming the file otherwise.
+
+    The first bytes say which: numpy's magic (an .npy array) or a zip's (an .npz).
+    """
+    try:
+        with path.open("rb") as f:
+            head = f.read(len(NPY_MAGIC))
+    except OSError as exc:
+        raise fail(path, f"cannot read: {exc.strerror or exc}") from None
+    if not head:
+        raise fail(path, f"the file is empty; expected {what}")
+    if not (head.startswith(NPY_MAGIC) or head.startswith(ZIP_MAGIC)):
+        raise fail(
+            path,
+            f"not {what}: its first bytes {head!r} are neither numpy's .npy header "
+            f"({NPY_MAGIC!r}) nor a zip's ({ZIP_MAGIC!r}, .npz)",
+        )
+    try:
+        return np.load(path, allow_pickle=False)
+    except ValueError as exc:
+        if "allow_pickle" in str(exc):  # an object array: it needs pickle, refused
+            raise _objects_refused(path, "the array") from None
+        raise fail(path, f"not {what}: {_why(exc)}") from None
+    except Exception as exc:  # a parser of any bytes: EOFError, BadZipFile, ...
+        raise fail(path, f"not {what}: {_why(exc)}") from None
+
+
+def _npz_arrays(path: Path, archive) -> dict[str, np.ndarray]:
+    data = {}
+    with archive as z:
+        for key in z.files:
+            try:
+                data[key] = z[key]
+            except ValueError as exc:
+                if "allow_pickle" in str(exc):
+                    raise _objects_refused(path, f"array {key!r}") from None
+                raise fail(path, f"array {key!r} is not readable: {_why(exc)}") from None
+            except Exception as exc:  # a damaged member of the zip
+                raise fail(path, f"array {key!r} is not readable: {_why(exc)}") from None
+    return data
 
 
 def _sidecar(path: Path) -> Path:
@@ -169,18 +283,17 @@ def load_npy(path: str | Path, joint_names: list[str] | None = None) -> SynergyB
     The sidecar is ``<stem>.joints.txt`` beside the array, one joint name per line.
     """
     path = Path(path)
-    try:
-        arr = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise fail(path, f"not a readable .npy array: {exc}") from None
-    if not isinstance(arr, np.ndarray) or arr.ndim != 2 or arr.shape[1] < 2:
+    arr = _load_numpy(path, "an .npy array")
+    if not isinstance(arr, np.ndarray):
+        arr.close()
+        raise fail(path, "an .npz archive (zip), not an .npy array: name it .npz")
+    if arr.ndim != 2 or arr.shape[1] < 2:
         raise fail(
             path,
-            f"array of shape {getattr(arr, 'shape', '?')}; expected (n, 1 + k): the mean "
-            "posture in column 0, then the k components",
+            f"array of shape {arr.shape}; expected (n, 1 + k): the mean posture in column 0, "
+            "then the k components",
         )
-    if not np.issubdtype(arr.dtype, np.number) or np.issubdtype(arr.dtype, np.complexfloating):
-        raise fail(path, f"array of dtype {arr.dtype}; expected real numbers")
+    _check_real(arr, "the array", path)
     n = arr.shape[0]
     if joint_names is not None:
         names = _check_names(joint_names, n, path, "joint_names=")
@@ -202,11 +315,10 @@ def load_npz(path: str | Path, joint_names: list[str] | None = None) -> SynergyB
     ``variance`` is optional; ``joint_names=`` overrides the names in the archive.
     """
     path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-    except (OSError, ValueError) as exc:
-        raise fail(path, f"not a readable .npz archive: {exc}") from None
+    archive = _load_numpy(path, "an .npz archive")
+    if isinstance(archive, np.ndarray):
+        raise fail(path, "an .npy array, not an .npz archive (zip): name it .npy")
+    data = _npz_arrays(path, archive)
     need = ["mean", "components"] + ([] if joint_names is not None else ["joint_names"])
     missing = [k for k in need if k not in data]
     if missing:
@@ -218,8 +330,7 @@ def load_npz(path: str | Path, joint_names: list[str] | None = None) -> SynergyB
     mean = np.asarray(data["mean"])
     comps = np.asarray(data["components"])
     for label, a in (("mean", mean), ("components", comps)):
-        if not np.issubdtype(a.dtype, np.number) or np.issubdtype(a.dtype, np.complexfloating):
-            raise fail(path, f"array {label!r} of dtype {a.dtype}; expected real numbers")
+        _check_real(a, f"array {label!r}", path)
     mean = mean.reshape(-1)
     if comps.ndim != 2:
         raise fail(path, f"components of shape {comps.shape}; expected (n, k)")
@@ -229,6 +340,8 @@ def load_npz(path: str | Path, joint_names: list[str] | None = None) -> SynergyB
     else:
         names = _check_names(np.asarray(data["joint_names"]).reshape(-1), n, path, "joint_names")
     variance = data.get("variance")
+    if variance is not None:
+        _check_real(np.asarray(variance), "array 'variance'", path)
     return SynergyBasis(names, mean, comps, variance, str(path))
 
 
@@ -245,8 +358,12 @@ def _loadmat(path: Path, var: str) -> np.ndarray:
             f"cannot read this MATLAB file ({exc}); save it in the v7 format: "
             f"save('{path.name}', '{var}', '-v7')",
         ) from None
-    except (OSError, ValueError, TypeError) as exc:
-        raise fail(path, f"not a readable MATLAB .mat file: {exc}") from None
+    except OSError as exc:
+        if exc.strerror:
+            raise fail(path, f"cannot read: {exc.strerror}") from None
+        raise fail(path, f"not a readable MATLAB .mat file ({_why(exc)})") from None
+    except Exception as exc:  # scipy's parser on any bytes: IndexError, MatReadError, ...
+        raise fail(path, f"not a readable MATLAB .mat file ({_why(exc)})") from None
     if var not in data:
         found = sorted(k for k in data if not k.startswith("__"))
         raise fail(path, f"no variable {var!r} in this .mat file; it holds {found}")
@@ -292,7 +409,7 @@ def load_mat(
             raise fail(s_path, "file not found")
         try:
             names_in = {v[0] for v in scipy.io.whosmat(str(s_path))}
-        except (NotImplementedError, OSError, ValueError, TypeError):
+        except Exception:  # not readable: _loadmat below says why, naming the file
             names_in = set()
         q_path = s_path if MAT_QM_VAR in names_in else s_path.parent / MAT_QM_FILE
     S = _loadmat(s_path, MAT_S_VAR)
@@ -300,6 +417,12 @@ def load_mat(
     if S.ndim != 2:
         raise fail(s_path, f"{MAT_S_VAR} has shape {S.shape}; expected (n joints, k synergies)")
     n = S.shape[0]
+    if S.shape[1] == qm.size != n:
+        raise fail(
+            s_path,
+            f"{MAT_S_VAR} has shape {S.shape} and {MAT_QM_VAR} {qm.size} values: {MAT_S_VAR} "
+            f"looks transposed (its rows must be the joints: save {MAT_S_VAR}' instead)",
+        )
     if qm.ndim > 2 or (qm.ndim == 2 and 1 not in qm.shape) or qm.size != n:
         raise fail(
             q_path,
@@ -360,7 +483,7 @@ def save_synergies(basis: SynergyBasis, path: str | Path) -> Path:
         k = basis.n_components
         with path.open("w", newline="", encoding="utf-8") as f:
             w = csv.writer(f, lineterminator="\n")
-            w.writerow(["joint", CSV_MEAN_COLUMN] + [f"pc{j + 1}" for j in range(k)])
+            w.writerow(csv_header(k))
             for i, name in enumerate(basis.joint_names):
                 values = [basis.mean[i], *basis.components[i]]
                 w.writerow([name] + [repr(float(v)) for v in values])
