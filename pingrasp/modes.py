@@ -147,4 +147,39 @@ def whole_number(value, name: str, least: int = 1, most: int | None = None) -> i
     raise ScenarioError(f"{name} must be a whole number in {least} ... {most}, got {value!r}")
 
 
-__all__ = ["Choice", "HandModel", "Objective", "Planes", "Posture", "whole_number"]
+# The most time nodes N a scenario may ask for.  The NLP, its build and IPOPT's
+# factor grow linearly with N (multiple shooting).  Measured on the tripod (synergy
+# model, n_z = 15; 2-core machine, /usr/bin/time -v, build of the N-node and 1-node
+# problems): planes off, N = 80 / 160 / 320 build in 1.5 / 4.0 / 6.7 s, peak RSS
+# 0.18 / 0.25 / 0.38 GB; planes at every node ("all"), 6.7 / 14.6 / 30.1 s (+ the
+# solve, 1.4 / 3.7 / 15.4 s), 0.45 / 0.77 / 1.43 GB.  N = 200 thus costs up to about
+# 20 s and 1 GB before IPOPT starts, while nodes = 10000 (a typo) built for minutes
+# in 5 GB before anything was said.  The paper's reach uses N = 10.
+MAX_NODES = 200
+MAX_NODES_COST = "up to about 20 s and 1 GB to build with planes at every node"
+
+
+def node_count(value, name: str = "nodes") -> int:
+    """The number of time nodes N: a whole number in 1 ... :data:`MAX_NODES`.
+
+    ScenarioError naming ``name`` and the value otherwise, saying why N is capped.
+    """
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value > MAX_NODES:
+        raise ScenarioError(
+            f"{name} = {value} is more time nodes than pingrasp accepts: at most {MAX_NODES} "
+            f"(the NLP grows with N: N = {MAX_NODES} takes {MAX_NODES_COST}; the paper "
+            "uses 10)"
+        )
+    return whole_number(value, name, 1, MAX_NODES)
+
+
+__all__ = [
+    "MAX_NODES",
+    "Choice",
+    "HandModel",
+    "Objective",
+    "Planes",
+    "Posture",
+    "node_count",
+    "whole_number",
+]

@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 
 from pingrasp.exceptions import ScenarioError
-from pingrasp.modes import HandModel, Objective, Planes, Posture, whole_number
+from pingrasp.modes import (
+    MAX_NODES,
+    HandModel,
+    Objective,
+    Planes,
+    Posture,
+    node_count,
+    whole_number,
+)
 
 
 def test_members_read_as_their_values():
@@ -55,3 +63,14 @@ def test_whole_number():
             whole_number(bad, "nodes")
     with pytest.raises(ScenarioError, match=r"n_z must be a whole number in 1 \.\.\. 15, got 16"):
         whole_number(16, "n_z", 1, 15)
+
+
+def test_node_count_is_capped():
+    assert MAX_NODES == 200 and node_count(1) == 1 and node_count(np.int64(MAX_NODES)) == 200
+    with pytest.raises(ScenarioError, match=r"^nodes = 201 is more time nodes .* at most 200 \("):
+        node_count(201)
+    with pytest.raises(ScenarioError, match=r"^--nodes = 10000 is more"):
+        node_count(10000, "--nodes")
+    for bad in (0, -3, 2.0, True, "10"):
+        with pytest.raises(ScenarioError, match=r"nodes must be a whole number in 1 \.\.\. 200"):
+            node_count(bad)
