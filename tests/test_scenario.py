@@ -82,7 +82,7 @@ radius = {radius}
         ('objective = "j9"', "0.03", "objective must be one of"),
         ('model = "half"', "0.03", "model must be"),
         ("n_z = 2.5", "0.03", "n_z must be a whole number"),
-        ("nodes = 0", "0.03", "nodes must be a whole number >= 1, got 0"),
+        ("nodes = 0", "0.03", r"nodes must be a whole number in 1 \.\.\. 200, got 0"),
         ("colour = 1", "0.03", "unknown key"),
     ],
 )
@@ -179,3 +179,104 @@ def test_a_hand_given_by_its_spec_names_its_default_basis(monkeypatch):
     sc = Scenario.load("tripod").replace(hand=str(spec), spec=str(spec))
     assert sc.hand_source() == str(spec)
     assert sc.synergy_source() == default_synergy_path("hand")
+
+
+# -- input a solve must not take silently (issue 14) ---------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "contacts, message",
+    [
+        (["thumb", "index", "index"], r"contacts: 'index' is named twice \(contacts = \["),
+        (
+            ["thumb", "index", "index_distal"],
+            r"contacts: 'index' and 'index_distal' are the same link 'index_distal'",
+        ),
+        ("thumb", r"contacts must be a list of contact roles .* got 'thumb'"),
+        (["thumb", 3], r"contacts must be a list .* got \['thumb', 3\]"),
+        ([], r"contacts: at least one contact is needed"),
+    ],
+    ids=["same-name", "role-and-its-link", "a-string", "a-number", "none"],
+)
+def test_contacts_are_distinct_links(contacts, message):
+    with pytest.raises(ScenarioError, match=message):
+        Scenario.load("tripod").replace(contacts=contacts)
+
+
+def test_duplicate_contacts_in_a_file_name_the_file(tmp_path):
+    p = _write(tmp_path, BASE.format(extra='contacts = ["thumb", "index", "index"]', radius=0.03))
+    with pytest.raises(ScenarioError) as e:
+        Scenario.load(p)
+    assert str(e.value).startswith(f"{p}: contacts: 'index' is named twice")
+
+
+def test_the_number_of_nodes_is_capped(tmp_path):
+    from pingrasp.modes import MAX_NODES
+
+    assert Scenario.load("tripod").replace(nodes=MAX_NODES).nodes == MAX_NODES
+    p = _write(tmp_path, BASE.format(extra="nodes = 10000", radius=0.03))
+    with pytest.raises(ScenarioError) as e:
+        Scenario.load(p)
+    msg = str(e.value)
+    assert msg.startswith(f"{p}: nodes = 10000 is more time nodes than pingrasp accepts: at most")
+    assert f"at most {MAX_NODES}" in msg and "\n" not in msg
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ('[initial]\nwrist_position = "x"\n', r"\[initial\] wrist_position must be 3 finite .*'x'"),
+        (
+            "[initial]\nwrist_rpy = [1, 2]\n",
+            r"\[initial\] wrist_rpy must be 3 finite .*\[1\.0, 2\.0\]",
+        ),
+        ('[initial]\nwrist_rpy = ["a", 0, 0]\n', r"wrist_rpy must be 3 finite numbers"),
+        ("initial = 3\n", r"\[initial\] must be a table"),
+    ],
+)
+def test_malformed_values_are_scenario_errors(tmp_path, text, message):
+    obj = '[object]\ntype = "sphere"\nradius = 0.03\n'
+    p = _write(tmp_path, text + obj if text.startswith("initial") else obj + text)
+    with pytest.raises(ScenarioError, match=message):
+        Scenario.load(p)
+
+
+def _without_ring_dip(tmp_path, zeros: bool = False) -> Path:
+    """The hand's own basis without its ring_dip row (or with a row of zeros for it)."""
+    own = resolve_hand_path("hand").with_suffix(".synergies.csv").read_text().splitlines()
+    p = tmp_path / ("zero.csv" if zeros else "nineteen.csv")
+    lines = []
+    for line in own:
+        if line.startswith("ring_dip,"):
+            if not zeros:
+                continue
+            line = ",".join(["ring_dip"] + ["0"] * (line.count(",")))
+        lines.append(line)
+    p.write_text("\n".join(lines) + "\n")
+    return p
+
+
+def test_a_matrix_missing_a_hand_joint_is_an_error(tmp_path):
+    sc = Scenario.load("tripod").replace(synergy_file=str(_without_ring_dip(tmp_path)))
+    hand = sc.load_hand()
+    with pytest.raises(SynergyError) as e:
+        sc.load_synergies(hand)
+    msg = str(e.value)
+    assert msg.startswith(f"{tmp_path / 'nineteen.csv'}: the synergy matrix has no row for hand")
+    assert "joint(s) ring_dip; a basis of the hand's own joints needs a row for each" in msg
+    # a row of zeros says so on purpose: the joint is held still
+    zero = sc.replace(synergy_file=str(_without_ring_dip(tmp_path, zeros=True)))
+    syn = zero.load_synergies(hand)
+    assert syn.missing == [] and np.all(syn.S[hand.v_index("ring_dip")] == 0)
+
+
+def test_santello_with_nineteen_rows_is_an_error(tmp_path, santello_csv):
+    rows = santello_csv.read_text().splitlines()
+    p = tmp_path / "santello19.csv"
+    p.write_text("\n".join(r for r in rows if not r.startswith("ring_dip_flexion,")) + "\n")
+    sc = Scenario.load("tripod").replace(synergy_file=str(p))
+    with pytest.raises(SynergyError) as e:
+        Solver().solve(sc)  # refused before the NLP is built
+    msg = str(e.value)
+    assert "no row for hand joint(s) ring_dip (reads 'ring_dip_flexion')" in msg
+    assert "[synergy_map]" in msg and "hand.toml" in msg and "\n" not in msg

@@ -5,14 +5,16 @@ A scenario file, e.g. ``scenarios/tripod.toml``::
     [scenario]
     name = "tripod"
     hand = "hand"                 # built-in name, or a URDF / spec path (relative to this file)
-    contacts = ["thumb", "index", "middle"]   # spec roles or link names
+    contacts = ["thumb", "index", "middle"]   # spec roles or link names, each a different link
     objective = "j1+j2"           # or "j1"
     model = "synergy"             # or "full"
     n_z = 15
-    nodes = 10
+    nodes = 10                    # time nodes N, 1 ... MAX_NODES (200)
     non_penetration = "final"     # "off" (the paper's problem), "final" node, or "all" nodes
     # synergy_file = "path/to/santello_synergies.csv"   (else $PINGRASP_SYNERGIES, else
     #                                 the hand's default basis, its spec's [synergies] default)
+    #                                 a hand joint it lacks a row for is an error (the
+    #                                 spec's [synergy_map] leaves joints out on purpose)
 
     [object]
     type = "sphere"
@@ -44,12 +46,13 @@ import pinocchio as pin
 from ..exceptions import PingraspError, ScenarioError, SynergyError, unknown_names
 from ..model.hand import Hand, HandSpec, resolve_hand_path
 from ..model.objects import GraspObject, ObjectSpec, rotation_from_rpy
-from ..modes import HandModel, Objective, Planes, Posture, whole_number
+from ..modes import HandModel, Objective, Planes, Posture, node_count, whole_number
 from ..nlp.problem import ReachBounds, SolverOptions
 from ..synergies import (
     MISSING_MATRIX_HELP,
     MappedSynergies,
     find_synergies,
+    hand_spec_of,
     map_onto_hand,
     read_synergies,
 )
@@ -81,7 +84,8 @@ class Scenario:
     :mod:`pingrasp.modes` (they compare equal to, and are written as, their strings),
     ``object`` as an :class:`~pingrasp.model.objects.ObjectSpec` (an ``[object]``
     table or a GraspObject is accepted and made once), ``n_z`` is None for the full
-    model.
+    model.  ``contacts`` must name different links (a role and its link are one),
+    ``nodes`` is at most :data:`~pingrasp.modes.MAX_NODES`.
     """
 
     name: str
@@ -128,16 +132,16 @@ class Scenario:
         base = base or Path.cwd()
         if msg := unknown_names(data, SECTIONS, "section"):
             raise ScenarioError(msg)
-        s = dict(data.get("scenario", {}))
+        s = _table(data, "scenario")
         if msg := unknown_names(s, SCENARIO_KEYS):
             raise ScenarioError(f"[scenario] {msg}")
         if "object" not in data:
             raise ScenarioError("an [object] section is required")
         hand = str(s.get("hand", "hand"))
         hand = _relative(hand, base) if hand not in ("hand", "paradigmatic") else hand
-        init = dict(data.get("initial", {}))
-        wrist_position = np.asarray(init.pop("wrist_position", [0, 0, 0]), dtype=float)
-        wrist_rpy = np.asarray(init.pop("wrist_rpy", [0, 0, 0]), dtype=float)
+        init = _table(data, "initial")
+        wrist_position = init.pop("wrist_position", [0, 0, 0])
+        wrist_rpy = init.pop("wrist_rpy", [0, 0, 0])
         posture = str(init.pop("posture", "mean"))
         if init:
             raise ScenarioError(f"[initial] unknown key(s) {sorted(init)}")
@@ -146,7 +150,7 @@ class Scenario:
             description=str(s.get("description", "")),
             hand=hand,
             spec=_relative(s["spec"], base) if "spec" in s else None,
-            contacts=list(s.get("contacts", ["thumb", "index", "middle"])),
+            contacts=s.get("contacts", ["thumb", "index", "middle"]),
             object=data["object"],
             objective=str(s.get("objective", "j1+j2")),
             model=str(s.get("model", "synergy")),
@@ -157,8 +161,8 @@ class Scenario:
             wrist_rpy=wrist_rpy,
             posture=posture,
             non_penetration=str(s.get("non_penetration", "final")),
-            bounds=settings_from(ReachBounds, data.get("bounds", {}), "[bounds]"),
-            solver=settings_from(SolverOptions, data.get("solver", {}), "[solver]"),
+            bounds=settings_from(ReachBounds, _table(data, "bounds"), "[bounds]"),
+            solver=settings_from(SolverOptions, _table(data, "solver"), "[solver]"),
         )
 
     def replace(self, **changes) -> Scenario:
@@ -182,14 +186,21 @@ class Scenario:
         self.objective = Objective.parse(self.objective)
         self.model = HandModel.parse(self.model)
         self.n_z = None if self.model is HandModel.FULL else whole_number(self.n_z, "n_z")
-        self.nodes = whole_number(self.nodes, "nodes")
+        self.nodes = node_count(self.nodes, "nodes")
+        self.contacts = checked_contacts(self.contacts, self._spec_if_readable())
         self.non_penetration = Planes.parse(self.non_penetration)
         self.posture = Posture.parse(self.posture)
         for name in ("wrist_position", "wrist_rpy"):
-            v = np.asarray(getattr(self, name), dtype=float)
-            if v.shape != (3,) or not np.all(np.isfinite(v)):
-                raise ScenarioError(f"[initial] {name} must be 3 finite numbers, got {v.tolist()}")
+            setattr(self, name, three_numbers(getattr(self, name), f"[initial] {name}"))
         self.object = ObjectSpec.parse(self.object)
+
+    def _spec_if_readable(self) -> HandSpec | None:
+        """The hand's spec for the checks of the contacts; None if it cannot be read here
+        (loading the hand then says why)."""
+        try:
+            return hand_spec_of(self.hand_source())
+        except PingraspError:
+            return None
 
     # -- what it builds ------------------------------------------------------------------------
     def make_object(self) -> GraspObject:
@@ -225,13 +236,16 @@ class Scenario:
 
     def load_synergies(self, hand: Hand) -> MappedSynergies | None:
         """The synergy matrix of :meth:`synergy_source` mapped onto the hand; None for the
-        full model; SynergyError (saying where a matrix comes from) when there is none."""
+        full model; SynergyError (saying where a matrix comes from) when there is none,
+        and naming the hand joints whose row the matrix lacks (a joint the spec's
+        ``[synergy_map]`` maps, or any joint for the hand's own basis): a solve never
+        freezes a joint the spec moves (:func:`map_onto_hand`, ``allow_missing=False``)."""
         if self.model is HandModel.FULL:
             return None
         source = self.synergy_source(hand)
         if source is None:
             raise SynergyError(MISSING_MATRIX_HELP.rstrip())
-        return map_onto_hand(read_synergies(source), hand)
+        return map_onto_hand(read_synergies(source), hand, allow_missing=False)
 
     def initial_configuration(self, hand: Hand, synergies=None) -> np.ndarray:
         """q_0: the wrist placed as the scenario says, fingers in the mean (or rest) posture."""
@@ -258,6 +272,63 @@ class Scenario:
             "posture": self.posture.value,
             "non_penetration": self.non_penetration.value,
         }
+
+
+def _table(data: dict, section: str) -> dict:
+    value = data.get(section, {})
+    if not isinstance(value, dict):
+        raise ScenarioError(f"[{section}] must be a table (a section of keys), got {value!r}")
+    return dict(value)
+
+
+def three_numbers(value, name: str) -> np.ndarray:
+    """``value`` as 3 finite floats; ScenarioError naming ``name`` and the value otherwise."""
+    ok = not isinstance(value, str)
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok or v.shape != (3,) or not np.all(np.isfinite(v)):
+        shown = v.tolist() if ok else value
+        raise ScenarioError(f"{name} must be 3 finite numbers, got {shown!r}")
+    return v
+
+
+def checked_contacts(contacts, spec: HandSpec | None = None) -> list[str]:
+    """The contacts as a list of distinct links: ScenarioError naming a duplicate.
+
+    A contact is a role of the spec's ``[contacts]`` or a link name (as
+    :meth:`Hand.contact_links` reads them), so a role and the link it names are the
+    same contact; ``spec`` None checks the names alone.
+    """
+    ok = isinstance(contacts, (list, tuple)) and all(
+        isinstance(c, str) and c.strip() for c in contacts
+    )
+    if not ok:
+        raise ScenarioError(
+            f"contacts must be a list of contact roles (the spec's [contacts]) or link names, "
+            f"got {contacts!r}"
+        )
+    contacts = list(contacts)
+    if not contacts:
+        raise ScenarioError("contacts: at least one contact is needed, got []")
+    roles = spec.contacts if spec is not None else {}
+    seen: dict[str, str] = {}
+    for name in contacts:
+        link = roles.get(name, name)
+        if link in seen and seen[link] == name:
+            raise ScenarioError(
+                f"contacts: {name!r} is named twice (contacts = {contacts!r}): each contact "
+                "must be a different link"
+            )
+        if link in seen:
+            raise ScenarioError(
+                f"contacts: {seen[link]!r} and {name!r} are the same link {link!r} "
+                f"(contacts = {contacts!r}; the spec's [contacts] maps roles to links): "
+                "each contact must be a different link"
+            )
+        seen[link] = name
+    return contacts
 
 
 def _relative(value: str, base: Path) -> str:
@@ -292,4 +363,10 @@ def settings_from(cls, values: dict, where: str):
     return obj
 
 
-__all__ = ["Scenario", "resolve_scenario_path", "settings_from", "PingraspError"]
+__all__ = [
+    "PingraspError",
+    "Scenario",
+    "checked_contacts",
+    "resolve_scenario_path",
+    "settings_from",
+]
