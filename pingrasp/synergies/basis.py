@@ -138,7 +138,7 @@ def check_rank(S: np.ndarray, where) -> None:
     n, k = S.shape
     sv = np.linalg.svd(S, compute_uv=False)
     rank = int(np.sum(sv > RANK_RTOL * sv[0])) if sv.size and sv[0] > 0 else 0
-    names = ", ".join(f"pc{i + 1}" for i in dep)
+    names = listing([f"pc{i + 1}" for i in dep], 8)
     if len(dep) == 1:
         what = f"component {names} (column {dep[0] + 1} of S) is a zero column"
     else:
