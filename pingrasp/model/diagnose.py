@@ -329,7 +329,7 @@ def synergy_facts(hand: Hand, path: Path | None, problems: list[str]) -> Synergy
         own=own,
     )
     try:
-        mapped = map_onto_hand(basis, hand)
+        mapped = map_onto_hand(basis, hand, allow_missing=True)
     except PingraspError as exc:
         problems.append(f"synergy mapping: {exc}")
         return SynergyFacts(**facts, mapped=False)
