@@ -55,6 +55,7 @@ class Layout:
         for b in self.blocks:
             self._by_name.setdefault(b.name, []).append(b)
             self._by_node.setdefault((b.name, b.node), []).append(b)
+        self._slices = {k: v[0].slice for k, v in self._by_node.items() if len(v) == 1}
 
     def __iter__(self) -> Iterator[Block]:
         return iter(self.blocks)
@@ -80,7 +81,9 @@ class Layout:
         return found[0]
 
     def slice(self, name: str, node: int | None = None) -> slice:
-        return self.one(name, node).slice
+        """Where the one block called ``name`` at ``node`` lies (see :meth:`one`)."""
+        found = self._slices.get((name, node))
+        return found if found is not None else self.one(name, node).slice
 
     def stage_extent(self, node: int) -> slice:
         """The entries that node ``node``'s stage added (its own unknowns or rows)."""

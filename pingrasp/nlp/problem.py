@@ -64,14 +64,23 @@ TERMS = ("J1", "J2")
 class Solution:
     """One solve of a built problem: its result and the data only this solve has.
 
-    ``lam_g`` (n_constraints,), ``lam_x`` (n_variables,): IPOPT's multipliers of the
-    last stage; ``stats``: IPOPT's statistics of every stage, in order.
+    ``stats``: IPOPT's statistics of every stage, in order; ``multipliers``: IPOPT's
+    (lam_g, lam_x) of the last stage as it returns them, read as numpy arrays through
+    :attr:`lam_g` (n_constraints,) and :attr:`lam_x` (n_variables,) (converted only
+    when read: most solves never read them).
     """
 
     result: GraspResult
-    lam_g: np.ndarray
-    lam_x: np.ndarray
     stats: tuple[dict, ...]
+    multipliers: tuple
+
+    @property
+    def lam_g(self) -> np.ndarray:
+        return np.array(self.multipliers[0]).ravel()
+
+    @property
+    def lam_x(self) -> np.ndarray:
+        return np.array(self.multipliers[1]).ravel()
 
 
 class _IpoptPool:
@@ -444,8 +453,7 @@ class GraspProblem:
             "stages": list(stages),
         }
         result = self._result(obj, q0, x, p, sel, ipopt_stats, wall, violation, info)
-        return Solution(result, np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel(),
-                        tuple(stats) + (ipopt_stats,))  # fmt: skip
+        return Solution(result, tuple(stats) + (ipopt_stats,), (sol["lam_g"], sol["lam_x"]))
 
     def _result(self, obj, q0, x, p, sel, stats, wall, violation, info) -> GraspResult:
         """The GraspResult of a solution x (the verdict by J1_TOL, J2_TOL, CONSTRAINT_TOL)."""
