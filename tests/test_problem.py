@@ -266,3 +266,14 @@ def test_the_nlp_objective_measures_J1_in_units_of_the_closure_length(solver):
         _check_converged(r)
         assert r.J == pytest.approx(r.J1 + r.J2)
     assert solver.problem(other).options.closure_length == 1.0
+
+
+def test_a_problem_built_directly_checks_its_contacts_and_nodes(solver):
+    """The checks of a scenario hold for a GraspProblem built by hand too."""
+    hand = solver.hand(Scenario.load("tripod"))
+    with pytest.raises(ScenarioError, match="'index' is named twice"):
+        GraspProblem(hand, Sphere, ["thumb", "index", "index"])
+    with pytest.raises(ScenarioError, match="'index' and 'index_distal' are the same link"):
+        GraspProblem(hand, Sphere, ["thumb", "index", "index_distal"])
+    with pytest.raises(ScenarioError, match="at most 200"):
+        GraspProblem(hand, Sphere, ["thumb", "index"], nodes=10000)

@@ -23,6 +23,7 @@ from ..exceptions import (
     HandFileError,
     JointNotFound,
     LinkNotFound,
+    ScenarioError,
     SpecError,
     unknown_names,
 )
@@ -292,6 +293,14 @@ class Hand:
                     list(self.spec.contacts) + self.link_names,
                     "a contact is a role of the spec's [contacts] or a link name",
                 )
+        for k, link in enumerate(out):
+            if link in out[:k]:
+                first = names[out.index(link)]
+                what = (
+                    f"{first!r} is named twice" if first == names[k]
+                    else f"{first!r} and {names[k]!r} are the same link {link!r}"
+                )  # fmt: skip
+                raise ScenarioError(f"contacts: {what}: each contact must be a different link")
         return out
 
     def surface(self, name: str) -> ContactSurface:

@@ -38,7 +38,7 @@ from ..exceptions import ScenarioError
 from ..model.hand import Hand
 from ..model.kinematics import SymbolicKinematics
 from ..model.objects import GraspObject
-from ..modes import HandModel, Objective, Planes, whole_number
+from ..modes import HandModel, Objective, Planes, node_count, whole_number
 from ..result import GraspResult
 from . import start
 from .blocks.base import Bounds, Construction, Selection
@@ -135,7 +135,7 @@ class GraspProblem:
         self.hand = hand
         self.object_type = object_type
         self.objective = Objective.parse(objective)
-        self.nodes = whole_number(nodes, "nodes (N)", 1)
+        self.nodes = node_count(nodes, "nodes (N)")
         if not contacts:
             raise ScenarioError("at least one contact link is needed")
         self.contact_links = hand.contact_links(list(contacts))
