@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import SynergyError
+from ..result import atomic_write, atomic_write_text
 from .basis import SynergyBasis, fail
 
 # The row order of SynGrasp's synergy files (S_matrix.mat, qm.mat): the 20 joints
@@ -481,7 +482,7 @@ def save_synergies(basis: SynergyBasis, path: str | Path) -> Path:
     suffix = path.suffix.lower()
     if suffix == ".csv":
         k = basis.n_components
-        with path.open("w", newline="", encoding="utf-8") as f:
+        with atomic_write(path) as f:
             w = csv.writer(f, lineterminator="\n")
             w.writerow(csv_header(k))
             for i, name in enumerate(basis.joint_names):
@@ -495,12 +496,12 @@ def save_synergies(basis: SynergyBasis, path: str | Path) -> Path:
         }
         if basis.variance is not None:
             arrays["variance"] = basis.variance
-        with path.open("wb") as f:
+        with atomic_write(path, binary=True) as f:
             np.savez(f, **arrays)
     elif suffix == ".npy":
-        with path.open("wb") as f:
+        with atomic_write(path, binary=True) as f:
             np.save(f, np.column_stack([basis.mean, basis.components]))
-        _sidecar(path).write_text("\n".join(basis.joint_names) + "\n", encoding="utf-8")
+        atomic_write_text(_sidecar(path), "\n".join(basis.joint_names) + "\n")
     else:
         raise fail(path, f"cannot write synergy format {path.suffix!r}; use .csv, .npz or .npy")
     return path

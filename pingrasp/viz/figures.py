@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import PingraspError
-from ..result import GraspResult
+from ..result import GraspResult, atomic_write
 from .html import CONTACT_COLOR, HAND_COLOR, OBJECT_COLOR
 from .inputs import drawable_object, hands_for, result_list
 
@@ -69,8 +69,8 @@ def grasp_figure(
             _draw_panel(ax, faces, r, elev, azim)
             ax.set_title(f"{name} (elev {elev:g}, azim {azim:g})", fontsize=8)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, format="png", dpi=dpi, metadata={"Software": None})
+    with atomic_write(path, binary=True) as fh:
+        fig.savefig(fh, format="png", dpi=dpi, metadata={"Software": None})
     return path
 
 

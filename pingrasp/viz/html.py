@@ -47,7 +47,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import PingraspError
-from ..result import GraspResult
+from ..result import GraspResult, atomic_write_text
 from .inputs import drawable_object, hands_for, result_label, result_list
 
 # -- colours (RGB in [0, 1]) ---------------------------------------------------------------
@@ -106,8 +106,7 @@ def export_html(
     title = "pingrasp: " + ", ".join(s.label for s in scenes)
     text = static_html(commands, title=title, legend=[s.legend() for s in scenes])
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text, encoding="utf-8")
+    atomic_write_text(path, text)
     return path
 
 
