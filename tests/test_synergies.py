@@ -431,7 +431,7 @@ def test_dropped_unmapped_and_copies(santello, hands):
     smap["little_mcp_abd"] = SynergyLink("wrist_flexion", 1.0, 0.0)  # not in the matrix
     smap["index_dip"] = SynergyLink("index_pip_flexion", 1.0, 0.0)  # a copy of the PIP row
     hand = _hand_with(hands, smap)
-    m = map_onto_hand(santello, hand)
+    m = map_onto_hand(santello, hand, allow_missing=True)
     ring = ["ring_mcp_abd", "ring_mcp_flex", "ring_pip", "ring_dip"]
     assert sorted(m.unmapped) == sorted(ring + ["little_mcp_abd"])
     assert m.dropped == [
@@ -624,7 +624,7 @@ def test_a_solve_refuses_dependent_components(synthetic, hands):
     S = synthetic.components.copy()
     S[:, 6] = 0.0
     basis = SynergyBasis(synthetic.joint_names, synthetic.mean, S, None, "zero7")
-    assert map_onto_hand(basis, hands["hand"]).n_components == 15  # a report maps it
+    assert map_onto_hand(basis, hands["hand"], allow_missing=True).n_components == 15  # a report
     with pytest.raises(SynergyError, match=r"^zero7: component pc7 \(column 7 of S\) is a zero"):
         map_onto_hand(basis, hands["hand"], allow_missing=False)
 
@@ -662,7 +662,7 @@ def test_a_missing_row_is_an_error_unless_allowed(synthetic, hands):
     j = hand.v_index("ring_dip")
     assert np.all(m.S[j] == 0) and m.mean[j] == hand.rest_posture()[j]
     # the default (reports such as check-hand) lists it
-    assert map_onto_hand(basis, hand).missing == ["ring_dip"]
+    assert map_onto_hand(basis, hand, allow_missing=True).missing == ["ring_dip"]
     with pytest.raises(PingraspError, match="no joint named 'ring_dop'.*did you mean 'ring_dip'"):
         map_onto_hand(basis, hand, allow_missing=["ring_dop"])
 

@@ -106,7 +106,7 @@ def _check_missing(basis: SynergyBasis, hand: Hand, missing: dict[str, str], all
 
 
 def map_onto_hand(
-    basis: SynergyBasis, hand: Hand, *, allow_missing: bool | Iterable[str] = True
+    basis: SynergyBasis, hand: Hand, *, allow_missing: bool | Iterable[str] = False
 ) -> MappedSynergies:
     """Map a basis onto ``hand``'s joint coordinates through ``hand.spec.synergy_map``.
 
@@ -122,13 +122,12 @@ def map_onto_hand(
     A hand joint that expects a row the matrix lacks (its ``[synergy_map]`` entry
     names a joint the matrix does not have; for the hand's own basis, any hand
     joint without a row) is ``missing``: it too gets a zero row.
-    ``allow_missing``: True (the default, for reports such as ``check-hand``)
-    allows every missing joint; False, or the names of the hand joints that may be
-    missing, makes any other missing joint a SynergyError naming it, and then
-    linearly dependent components too (:meth:`SynergyBasis.check_independent`).  A solve maps
-    with ``allow_missing=False`` (:meth:`Scenario.load_synergies
-    <pingrasp.study.scenario.Scenario.load_synergies>`): a matrix states a frozen
-    joint with a row of zeros, a spec by leaving the joint out of its map.
+    ``allow_missing``: False (the default) makes any missing joint a SynergyError
+    naming it, and then linearly dependent components too
+    (:meth:`SynergyBasis.check_independent`): a matrix states a frozen joint with a
+    row of zeros, a spec by leaving the joint out of its map.  The names of hand
+    joints that may be missing allow those; True allows every one (for reports such
+    as ``check-hand``, which list them).
     """
     allowed = _allowed(allow_missing, hand)
     rows = {name: i for i, name in enumerate(basis.joint_names)}
