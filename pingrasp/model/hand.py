@@ -10,6 +10,7 @@ code in pingrasp names a link or a joint of a particular hand.
 
 from __future__ import annotations
 
+import os
 import sys
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -79,6 +80,8 @@ class HandSpec:
     posture: dict[str, float] = field(default_factory=dict)
     # [synergies] default = FILE: the hand's own synergy basis (relative to the spec)
     default_synergies: Path | None = None
+    # [hand] package_dirs = [...]: where package://NAME/... meshes are (relative to the spec)
+    package_dirs: list[Path] = field(default_factory=list)
 
     @classmethod
     def load(cls, path: str | Path) -> HandSpec:
@@ -102,6 +105,10 @@ class HandSpec:
         base = path.parent if path is not None else Path.cwd()
         spec = cls(path=path, name=str(hand.get("name", "")))
         spec.urdf = (base / urdf) if urdf else None
+        dirs = hand.get("package_dirs", [])
+        if isinstance(dirs, str) or not all(isinstance(d, str) for d in dirs):
+            raise SpecError(where, f"[hand] package_dirs must be a list of folders, got {dirs!r}")
+        spec.package_dirs = [base / d for d in dirs]
         for role, link in data.get("contacts", {}).items():
             if not isinstance(link, str):
                 raise SpecError(where, f"[contacts] {role} must be a link name, got {link!r}")
@@ -186,6 +193,23 @@ def _check_xml(path: Path) -> ET.Element:
     return root
 
 
+def mesh_search_dirs(urdf: Path, spec: HandSpec) -> list[Path]:
+    """Where ``package://NAME/...`` meshes are looked for, in order (as ``DIR/NAME/...``).
+
+    The spec's ``[hand] package_dirs``, then ``$ROS_PACKAGE_PATH``, then the URDF's
+    folder and each of its ancestors (a URDF at ``.../NAME/urdf/hand.urdf`` finds
+    ``package://NAME/meshes/...`` in ``...``).  Relative mesh paths are the URDF's
+    folder's, whatever this says.
+    """
+    env = [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+    ancestors = [urdf.resolve().parent, *urdf.resolve().parent.parents]
+    out: list[Path] = []
+    for d in [*spec.package_dirs, *env, *ancestors]:
+        if d not in out:
+            out.append(d)
+    return out
+
+
 def resolve_hand_path(name_or_path: str | Path) -> Path:
     """A built-in hand name ('hand', 'paradigmatic') or a path to a URDF / spec file."""
     if str(name_or_path) in BUILTIN_HANDS:
@@ -227,7 +251,7 @@ class Hand:
         elif not isinstance(spec, HandSpec):
             spec = HandSpec.load(spec)
         self.spec = spec
-        pkg_dirs = [str(urdf.parent)]
+        pkg_dirs = [str(d) for d in mesh_search_dirs(urdf, spec)]
         try:
             self.model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
             self.collision_model = pin.buildGeomFromUrdf(
@@ -237,7 +261,13 @@ class Hand:
                 self.model, str(urdf), pin.GeometryType.VISUAL, package_dirs=pkg_dirs
             )
         except (RuntimeError, ValueError, IndexError) as exc:
-            raise HandFileError(urdf, f"Pinocchio could not load it: {exc}") from None
+            hint = ""
+            if "could not be found" in str(exc):
+                hint = (
+                    f" (searched for package:// meshes in {pkg_dirs}: name the packages' parent "
+                    "folders in the spec's [hand] package_dirs, or in $ROS_PACKAGE_PATH)"
+                )
+            raise HandFileError(urdf, f"Pinocchio could not load it: {exc}{hint}") from None
         from .kinematics import check_supported  # local: kinematics imports casadi
 
         check_supported(self.model)
