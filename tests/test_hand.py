@@ -474,3 +474,17 @@ def test_continuous_joint_round_trip(tmp_path):
         np.testing.assert_allclose(q[7:], [math.cos(angle), math.sin(angle)], atol=1e-16)
         np.testing.assert_allclose(h.joint_coordinates(q), [angle], atol=1e-14)
     assert h.lower[0] == -np.inf and h.upper[0] == np.inf
+
+
+@pytest.mark.parametrize(
+    "spec, message",
+    [
+        ({"hand": {"urdf": "h.urdf", "nmae": "x"}}, r"\[hand\] .*nmae"),
+        ({"synergy_map": {"j": {"synergy": "a", "sgin": -1}}}, r"\[synergy_map\] j: .*sgin"),
+    ],
+)
+def test_a_misspelt_spec_key_is_an_error_not_ignored(spec, message):
+    from pingrasp.exceptions import SpecError
+
+    with pytest.raises(SpecError, match=message):
+        HandSpec.from_dict(spec)

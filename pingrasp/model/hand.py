@@ -101,6 +101,8 @@ class HandSpec:
         if msg := unknown_names(data, known, "section"):
             raise SpecError(where, msg)
         hand = data.get("hand", {})
+        if msg := unknown_names(hand, {"name", "urdf", "package_dirs"}):
+            raise SpecError(where, f"[hand] {msg}")
         urdf = hand.get("urdf")
         base = path.parent if path is not None else Path.cwd()
         spec = cls(path=path, name=str(hand.get("name", "")))
@@ -118,6 +120,8 @@ class HandSpec:
                 entry = {"synergy": entry}
             if not isinstance(entry, dict) or "synergy" not in entry:
                 raise SpecError(where, f"[synergy_map] {joint}: expected {{ synergy = NAME, ... }}")
+            if msg := unknown_names(entry, {"synergy", "sign", "offset"}):
+                raise SpecError(where, f"[synergy_map] {joint}: {msg}")
             sign = entry.get("sign", 1.0)
             if isinstance(sign, bool) or sign not in (1, -1):
                 msg = f"[synergy_map] {joint}: sign must be +1 or -1, got {sign!r}"
