@@ -66,13 +66,13 @@ def test_scene_has_hand_object_contacts_and_arrows(grasps, hand, tmp_path):
     hand_objs = [p for p in objs if p.startswith(base + "/hand/")]
     assert len(hand_objs) == hand.visual_model.ngeoms  # boxes and cylinders: one part each
     # URDF colours for the hand, OBJECT_COLOR (semi-transparent) for the object
-    urdf_colours = {viz._hex(g.meshColor) for g in hand.visual_model.geometryObjects}
+    urdf_colours = {viz.hex_colour(g.meshColor) for g in hand.visual_model.geometryObjects}
     for p in hand_objs:
         assert objs[p]["object"]["materials"][0]["color"] in urdf_colours
     obj = [c for p, c in objs.items() if p.startswith(base + "/object/")]
     assert len(obj) == 1
     mat = obj[0]["object"]["materials"][0]
-    assert mat["color"] == viz._hex(viz.OBJECT_COLOR) != viz._hex(viz.HAND_COLOR)
+    assert mat["color"] == viz.hex_colour(viz.OBJECT_COLOR) != viz.hex_colour(viz.HAND_COLOR)
     assert mat["transparent"] and mat["opacity"] == viz.OBJECT_OPACITY
     assert obj[0]["object"]["geometries"][0]["radius"] == pytest.approx(r.object["radius"])
     nc = len(r.contact_points)
@@ -277,10 +277,10 @@ def test_mesh_visual_is_embedded(tiny_hand, tmp_path):
     assert mesh["geometries"][0]["format"] == "stl"
     green = tiny_hand.visual_model.geometryObjects[1].meshColor  # the URDF's 0.2 0.8 0.3
     np.testing.assert_allclose(green[:3], (0.2, 0.8, 0.3), atol=1e-6)
-    assert mesh["materials"][0]["color"] == viz._hex(green)
+    assert mesh["materials"][0]["color"] == viz.hex_colour(green)
     # a visual without a URDF material gets HAND_COLOR
     box = objs[f"/pingrasp/{result_label(r)}/hand/base_0/box"]["object"]
-    assert box["materials"][0]["color"] == viz._hex(viz.HAND_COLOR)
+    assert box["materials"][0]["color"] == viz.hex_colour(viz.HAND_COLOR)
     tf = by_path(cmds, "set_transform")
     scale = np.array(tf[f"/pingrasp/{result_label(r)}/hand/tip_0/mesh"]["matrix"]).reshape(4, 4)
     np.testing.assert_allclose(np.diag(scale)[:3], 0.02)
@@ -310,7 +310,7 @@ def test_coal_shapes_become_meshcat_parts():
 
     def parts(geom):
         return {
-            name: (g.lower({}), T) for name, g, T, _, _ in viz._shape_parts(geom, "", [1] * 3, "g")
+            name: (g.lower({}), T) for name, g, T, _, _ in viz.shape_parts(geom, "", [1] * 3, "g")
         }
 
     box = parts(coal.Box(0.1, 0.2, 0.3))["box"][0]
@@ -330,10 +330,10 @@ def test_coal_shapes_become_meshcat_parts():
     bvh.beginModel(1, 3)
     bvh.addTriangle(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]))
     bvh.endModel()
-    mesh = viz._shape_parts(bvh, "", [1] * 3, "g")[0][1]
+    mesh = viz.shape_parts(bvh, "", [1] * 3, "g")[0][1]
     assert mesh.vertices.shape == (3, 3) and mesh.faces.tolist() == [[0, 1, 2]]
     with pytest.warns(UserWarning, match="cannot draw a Halfspace"):
-        assert viz._shape_parts(coal.Halfspace(np.array([0, 0, 1.0]), 0.0), "", [1] * 3, "g") == []
+        assert viz.shape_parts(coal.Halfspace(np.array([0, 0, 1.0]), 0.0), "", [1] * 3, "g") == []
 
 
 def test_camera_sees_the_whole_object(tiny_hand):

@@ -213,7 +213,7 @@ class _ResultScene:
         self.nodes = [placements(q) for q in traj] if traj is not None else []
         self.geoms = []  # (name, parts, colour, opacity) per visual geometry object
         for go in vmodel.geometryObjects:
-            parts = _shape_parts(go.geometry, getattr(go, "meshPath", ""), go.meshScale, go.name)
+            parts = shape_parts(go.geometry, getattr(go, "meshPath", ""), go.meshScale, go.name)
             rgba = np.asarray(go.meshColor, dtype=float)
             colour = tuple(rgba[:3]) if getattr(go, "overrideMaterial", False) else HAND_COLOR
             opacity = float(rgba[3]) if getattr(go, "overrideMaterial", False) else 1.0
@@ -231,7 +231,7 @@ class _ResultScene:
                     stacklevel=3,
                 )
             else:
-                self.obj_parts = _shape_parts(shape, "", np.ones(3), self.obj.kind)
+                self.obj_parts = shape_parts(shape, "", np.ones(3), self.obj.kind)
         self.points = _rows(result.contact_points)
         self.normals = _rows(result.contact_normals)
         self.size = float(max(self.extent_hand()))
@@ -280,11 +280,13 @@ class _ResultScene:
         g, cmds = mc.geometry, []
         cmds.append(_set_transform(mc, self.base(), _translation(offset)))
         for (name, parts, colour, opacity), M in zip(self.geoms, self.final, strict=True):
-            material = dict(color=_hex(colour), opacity=opacity)
+            material = dict(color=hex_colour(colour), opacity=opacity)
             cmds += _parts_commands(mc, uuids, self.base("hand", name), parts, material)
             cmds.append(_set_transform(mc, self.base("hand", name), M))
         if self.obj is not None and self.obj_parts:
-            material = dict(color=_hex(OBJECT_COLOR), opacity=OBJECT_OPACITY, depthWrite=False)
+            material = dict(
+                color=hex_colour(OBJECT_COLOR), opacity=OBJECT_OPACITY, depthWrite=False
+            )
             cmds += _parts_commands(mc, uuids, self.base("object"), self.obj_parts, material)
             M = _pose(self.obj.rotation, self.obj.position)
             cmds.append(_set_transform(mc, self.base("object"), M))
@@ -293,7 +295,9 @@ class _ResultScene:
         # the markers are drawn over everything, as the paper's dots: transparent, so
         # drawn after the opaque bodies, and after the object (render order), and
         # regardless of the depth buffer
-        marker = dict(color=_hex(CONTACT_COLOR), transparent=True, opacity=1.0, depthTest=False)
+        marker = dict(
+            color=hex_colour(CONTACT_COLOR), transparent=True, opacity=1.0, depthTest=False
+        )
         for i, p in enumerate(self.points):
             node = self.base("contacts", f"c{i}")
             dot = [("dot", g.Sphere(r_marker), np.eye(4), None, None)]
@@ -342,7 +346,7 @@ class _ResultScene:
 
 
 # -- geometry ----------------------------------------------------------------------------
-def _shape_parts(geom, mesh_path, mesh_scale, name: str) -> list[tuple]:
+def shape_parts(geom, mesh_path, mesh_scale, name: str) -> list[tuple]:
     """Meshcat geometries for a coal shape: [(part, geometry, local 4x4, aabb_lo, aabb_hi)].
 
     The box (aabb_lo, aabb_hi) bounds the whole shape in the shape's own (coal) frame.
@@ -452,7 +456,7 @@ def _arrow(mc, uuids, node, origin, direction, length, radius, colour) -> list[d
     ]  # fmt: skip
     # drawn after the (transparent, depth-not-writing) object, so seen through it in
     # their own colour, yet hidden by the fingers in front
-    material = dict(color=_hex(colour), transparent=True, opacity=1.0)
+    material = dict(color=hex_colour(colour), transparent=True, opacity=1.0)
     cmds = _parts_commands(mc, uuids, node, parts, material, render_order=5)
     cmds.append(_set_transform(mc, node, _pose(_y_onto(u), origin)))
     return cmds
@@ -551,7 +555,8 @@ def _rows(a) -> np.ndarray:
     return np.asarray(a, dtype=float).reshape(-1, 3)
 
 
-def _hex(rgb) -> int:
+def hex_colour(rgb) -> int:
+    """An RGB(A) colour in [0, 1] as the 0xRRGGBB integer three.js takes."""
     r, g, b = (int(round(255 * min(max(float(c), 0.0), 1.0))) for c in rgb[:3])
     return (r << 16) | (g << 8) | b
 
