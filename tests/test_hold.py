@@ -10,11 +10,13 @@ from pingrasp.exceptions import ScenarioError
 from pingrasp.nlp.blocks.hold import (
     DIRECTION_NAMES,
     DIRECTIONS,
+    START_SQUEEZE,
     balancing_forces,
     cone_edges,
     contact_forces,
     pad_angles,
     pad_axis,
+    starting_forces,
 )
 from pingrasp.nlp.options import HoldOptions
 
@@ -72,7 +74,8 @@ def test_hold_options_are_checked_and_derive_the_margin_and_the_inset_cone():
     assert h.weight == pytest.approx(1.0) and h.margin == pytest.approx(0.05)
     assert h.inset_mu == pytest.approx(0.5 * math.cos(math.pi / 8))
     for bad in (dict(mu=0), dict(mu=-0.1), dict(mass=0.0), dict(gravity=-1), dict(edges=2),
-                dict(edges=8.0), dict(max_force=0.5), dict(mu=float("nan"))):  # fmt: skip
+                dict(edges=8.0), dict(max_force=0.5), dict(mu=float("nan")),
+                dict(acceptable_iter=-1), dict(acceptable_iter=1.5)):  # fmt: skip
         with pytest.raises(ScenarioError):
             HoldOptions(**bad)
 
@@ -86,6 +89,25 @@ def test_the_balancing_forces_of_a_tripod_on_a_sphere_balance_every_disturbance(
     for j, w in enumerate(DIRECTIONS):
         np.testing.assert_allclose(W @ lam[j], -o.margin * w, atol=1e-12)
         assert lam[j].sum() <= 1.0  # within the normal-force budget
+
+
+def test_the_starting_forces_are_inside_the_bounds_and_mix_the_squeeze_with_the_balance():
+    o = HoldOptions()
+    points, normals, tangents = _tripod_on_a_sphere()
+    W = _wrench_basis(points, normals, tangents, np.zeros(3), 0.03, o.inset_mu, o.edges)
+    lam0 = starting_forces(W, o)
+    n = 3 * o.edges
+    assert lam0.shape == (12, n)
+    # every edge off its bound lambda >= 0 by the even squeeze, each disturbance's total
+    # within the budget (the balance needs less than a tenth of it here)
+    assert np.all(lam0 >= START_SQUEEZE / n - 1e-15)
+    assert np.all(lam0.sum(axis=1) <= 1.0)
+    balance = balancing_forces(W, o, floor=0.0)
+    np.testing.assert_allclose(lam0, (1 - START_SQUEEZE) * balance + START_SQUEEZE / n)
+    # an even squeeze is an internal force of these symmetric contacts: the start still
+    # balances each disturbance to (1 - squeeze) of it
+    for j, w in enumerate(DIRECTIONS):
+        np.testing.assert_allclose(W @ lam0[j], -(1 - START_SQUEEZE) * o.margin * w, atol=1e-12)
 
 
 def test_a_grasp_that_balances_the_twelve_disturbances_has_epsilon_above_the_bound():
@@ -225,3 +247,28 @@ def test_the_hold_check_measures_the_pads_itself(held):
     check = hold_check(moved, HoldOptions(), hand)
     assert not check["passed"]
     assert any(f.startswith("thumb_distal's contact is") for f in check["failures"])
+
+
+def test_a_hold_problem_stops_after_its_acceptable_iterations_unless_the_solver_says_otherwise():
+    from pingrasp.nlp.options import SolverOptions
+    from pingrasp.study.scenario import Scenario
+    from pingrasp.study.solver import Solver
+
+    sc = Scenario.load("tripod", grasp="hold", model="full", nodes=1)
+    prob = Solver().problem(sc)
+    for planes in (False, True):
+        opts = prob.ipopt_options(planes, False)
+        assert opts["acceptable_iter"] == HoldOptions().acceptable_iter == 2
+        assert opts["max_iter"] == HoldOptions().max_iter
+    own = Solver().problem(sc.replace(solver=SolverOptions(extra={"acceptable_iter": 7})))
+    assert own.ipopt_options(True, False)["acceptable_iter"] == 7
+    # the touch problem keeps IPOPT's default
+    touch = Solver().problem(Scenario.load("tripod", model="full", nodes=1))
+    assert "acceptable_iter" not in touch.ipopt_options(True, False)
+
+
+def test_a_cold_hold_solve_has_one_stage_before_the_forces(held):
+    # the N-node hold solve starts from the 1-node one, whose cold start closes the grasp
+    # without the planes and the forces, then solves with both (forces at starting_forces)
+    names = [st["stage"] for st in held.info["stages"]]
+    assert names == ["without planes", "1 node"], names

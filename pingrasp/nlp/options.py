@@ -39,7 +39,10 @@ class HoldOptions:
     the sum of the contacts' normal forces that resists each disturbance; ``max_iter``:
     IPOPT's iterations per stage of a hold solve (converged hold grasps of the committed
     sweep take at most a few hundred over all stages; a failing one ran into
-    SolverOptions.max_iter (1000) in each of its up to six stages).  In the
+    SolverOptions.max_iter (1000) in each of its up to six stages); ``acceptable_iter``:
+    IPOPT's consecutive iterations at ``acceptable_tol`` before it stops there (its
+    default, 15, spent 15 to 35 iterations of a hold stage at a grasp already found:
+    the planes' tol = 1e-14 is below what the forces' rows reach).  In the
     analysis's normalised wrench space (unit total normal force, torques over L) the
     twelve disturbances are +-W / max_force along each axis, so that the grasp's
     Ferrari-Canny epsilon L1 is at least W / max_force / sqrt(6) (0.0204 with the
@@ -52,6 +55,7 @@ class HoldOptions:
     gravity: float = 10.0
     max_force: float = 20.0
     max_iter: int = 300
+    acceptable_iter: int = 2
 
     def __post_init__(self) -> None:
         for name in ("mu", "mass", "gravity", "max_force"):
@@ -63,6 +67,7 @@ class HoldOptions:
             setattr(self, name, float(v))
         self.edges = whole_number(self.edges, "[hold] edges", 3, 64)
         self.max_iter = whole_number(self.max_iter, "[hold] max_iter", 1)
+        self.acceptable_iter = whole_number(self.acceptable_iter, "[hold] acceptable_iter", 0)
         if self.weight >= self.max_force:
             raise ScenarioError(
                 f"[hold] the object's weight {self.weight:g} N (mass {self.mass:g} kg x "

@@ -266,10 +266,14 @@ class GraspProblem:
 
     def ipopt_options(self, planes: bool, warm: bool) -> dict:
         """IPOPT's options of a stage (:meth:`SolverOptions.ipopt`); a hold problem's
-        stages stop after :attr:`HoldOptions.max_iter` iterations."""
+        stages stop after :attr:`HoldOptions.max_iter` iterations and after
+        :attr:`HoldOptions.acceptable_iter` acceptable ones (unless ``[solver]``'s extra
+        IPOPT options say otherwise)."""
         opts = self.options.ipopt(planes=planes, warm=warm)
         if self.hold is not None:
             opts["max_iter"] = min(opts["max_iter"], self.hold.max_iter)
+            if "acceptable_iter" not in self.options.extra:
+                opts["acceptable_iter"] = self.hold.acceptable_iter
         return opts
 
     def _nlpsol(self, planes: bool, warm: bool, derivatives: dict) -> ca.Function:
@@ -410,7 +414,9 @@ class GraspProblem:
           the planes (which converges reliably from a cold start), then with
           them, from that grasp and planes placed along its trajectory.  A cold
           start with the planes wanders (the planes of a reaching hand are far
-          from those of the grasp) and failed on half of the paper's rows.
+          from those of the grasp) and failed on half of the paper's rows.  A
+          hold problem's first stage is also without the forces, which the second
+          starts at :func:`~pingrasp.nlp.start.guess_forces`.
 
         The result's ``iterations`` and ``solve_time`` are the sums over the
         stages; ``info["stages"]`` has a summary of each earlier stage and
@@ -445,21 +451,16 @@ class GraspProblem:
                 return self._run(obj, q0, x0, sel, "1 node", stages, stats, lam)
             # the 1-node grasp did not converge: a cold start (its time still counts)
         x0 = self.initial_guess(obj, q0)
-        # a cold start closes the grasp in stages, each from the one before: without
-        # the planes, then (a hold problem) with them but without the forces
-        pre = []
+        # a cold start with the planes first closes the grasp without them (a hold
+        # problem: without the forces too), then starts the planes from that grasp
         if sel.planes is not Planes.OFF:
-            pre.append((Selection(sel.n_z, sel.objective, Planes.OFF, False), "without planes"))
-        if self.hold is not None:
-            pre.append((Selection(sel.n_z, sel.objective, sel.planes, False), "without forces"))
-        for stage_sel, name in pre:
-            pre_solution = self._run(obj, q0, x0, stage_sel, "cold", ())
-            r = pre_solution.result
+            pre = self._run(obj, q0, x0, Selection(sel.n_z, sel.objective, Planes.OFF, False),
+                            "cold", ())  # fmt: skip
+            r = pre.result
             x0 = r.x.copy()
-            if stage_sel.planes is Planes.OFF:
-                start.guess_planes(self, x0, obj, r.trajectory)
-            stages.append(dict(r.summary(), stage=name))
-            stats += pre_solution.stats
+            start.guess_planes(self, x0, obj, r.trajectory)
+            stages.append(dict(r.summary(), stage="without planes"))
+            stats += pre.stats
         if self.hold is not None:
             start.guess_forces(self, x0, self.parameters(obj, q0, sel.objective))
         return self._run(obj, q0, x0, sel, "cold", stages, stats)

@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..model.contacts import facing_angle, pad_start
-from .blocks.hold import balancing_forces
+from .blocks.hold import starting_forces
 
 
 def cold_start(prob, obj, q0: np.ndarray, trajectory=None) -> np.ndarray:
@@ -43,10 +43,10 @@ def cold_start(prob, obj, q0: np.ndarray, trajectory=None) -> np.ndarray:
 
 
 def guess_forces(prob, x0: np.ndarray, p: np.ndarray) -> None:
-    """Set a hold problem's forces in ``x0`` to those that best balance each disturbance
-    at x0's contacts (:func:`~pingrasp.nlp.blocks.hold.balancing_forces`)."""
+    """Set a hold problem's forces in ``x0`` to their start at x0's contacts
+    (:func:`~pingrasp.nlp.blocks.hold.starting_forces`)."""
     W = prob.evaluate(x0, p)["wrench_basis"]
-    lam = balancing_forces(W, prob.hold)
+    lam = starting_forces(W, prob.hold)
     for b, row in zip(prob.x_layout.select("forces"), lam, strict=True):
         x0[b.slice] = row
 

@@ -134,6 +134,25 @@ def balancing_forces(W: np.ndarray, options: HoldOptions, floor: float = 1e-4) -
     return np.vstack(out)
 
 
+#: the share of the force budget a hold solve's forces start with, spread evenly over
+#: every cone edge of every contact (docs/formulation.md, "How a hold solve starts")
+START_SQUEEZE = 0.9
+
+
+def starting_forces(W: np.ndarray, options: HoldOptions, squeeze: float = START_SQUEEZE):
+    """The start of the forces unknowns (12, n): for each disturbance, ``squeeze`` of the
+    budget spread evenly over the n cone edges plus (1 - ``squeeze``) times the least-
+    squares balance of :func:`balancing_forces`.
+
+    A start inside the bounds, away from lambda = 0: the NNLS balance alone puts most
+    edges at 0, where IPOPT's barrier lets them grow only a little per iteration (the
+    forces' stage then crawled for 100-200 iterations on the tripod plan); the even
+    squeeze is what a hand does before it knows which contact will carry a push.
+    """
+    lam = balancing_forces(W, options, floor=0.0)
+    return (1.0 - squeeze) * lam + squeeze / lam.shape[1]
+
+
 def pad_angles(cosines, pads) -> dict:
     """Each contact normal's angle from its pad's direction, and the pad's half-angle [deg]."""
     cos = np.clip(np.asarray(cosines, dtype=float).ravel(), -1.0, 1.0)
