@@ -12,9 +12,11 @@ matrix from $PINGRASP_SYNERGIES or ../shared/data/):
 * the whole answer (``Solver.solve``: the solve plus coal's check and the grasp
   analysis of the hold check) at N = 10, and the MuJoCo hold test of that grasp
   (``pingrasp.sim.simulate``), as separate columns;
-* the start of the forces (docs/formulation.md, "Hold"): the NNLS balance of each
-  disturbance at the start's contacts (what pingrasp does) against forces started at
-  zero, both at N = 1: iterations and time in the same run.
+* the start of the forces (docs/formulation.md, "How a hold solve starts"): pingrasp's
+  (:func:`~pingrasp.nlp.blocks.hold.starting_forces`: 0.9 of the budget spread evenly
+  over the cone edges plus 0.1 of each disturbance's NNLS balance at the start's
+  contacts) against the NNLS balance alone (pingrasp's start until 2026-12-21) and
+  forces started at zero, all at N = 1: iterations and time in the same run.
 
 Medians of R runs in one process; ratios from the same run.  The machine is shared
 and noisy: compare ratios, not absolute times across runs.
@@ -72,17 +74,27 @@ def answer_case(solver, sc, repeats: int) -> dict:
             "converged": r.converged}  # fmt: skip
 
 
-def zero_force_case(solver, sc, repeats: int) -> dict:
-    """The same solves with the forces started at zero instead of their NNLS balance."""
+def nnls_forces(prob, x0, p):
+    """The earlier start: each disturbance's NNLS balance alone (plus 1e-4)."""
+    from pingrasp.nlp.blocks.hold import balancing_forces
+
+    lam = balancing_forces(prob.evaluate(x0, p)["wrench_basis"], prob.hold)
+    for b, row in zip(prob.x_layout.select("forces"), lam, strict=True):
+        x0[b.slice] = row
+
+
+def zero_forces(prob, x0, p):
+    """Forces started at zero."""
+    for b in prob.x_layout.select("forces"):
+        x0[b.slice] = 0.0
+
+
+def force_start_case(solver, sc, repeats: int, rule) -> dict:
+    """The same solves with the forces started by ``rule`` instead of pingrasp's start."""
     from pingrasp.nlp import start
 
     real = start.guess_forces
-
-    def zero(prob, x0, p):
-        for b in prob.x_layout.select("forces"):
-            x0[b.slice] = 0.0
-
-    start.guess_forces = zero
+    start.guess_forces = rule
     try:
         return solve_case(solver, sc, repeats)
     finally:
@@ -139,15 +151,17 @@ def main(argv=None) -> int:
         "",
         "## How the forces start (N = 1)",
         "",
-        "| model | start of the forces | converged | iterations | solve [s] | time / NNLS start |",
+        "| model | start of the forces | converged | iterations | solve [s] | time / pingrasp's |",
         "|---|---|---|---|---|---|",
     ]
+    starts = (("NNLS balance alone", nnls_forces), ("zero", zero_forces))
     for label, kw in models:
         sc = base.replace(nodes=1, **kw)
-        nnls = rows[label, 1]
-        zero = zero_force_case(solver, sc, args.repeats)
-        for name, c in (("NNLS balance (pingrasp)", nnls), ("zero", zero)):
-            ratio = c["time"].median / nnls["time"].median
+        ours = rows[label, 1]
+        cases = [("0.9 even squeeze + 0.1 NNLS balance (pingrasp)", ours)]
+        cases += [(name, force_start_case(solver, sc, args.repeats, rule)) for name, rule in starts]
+        for name, c in cases:
+            ratio = c["time"].median / ours["time"].median
             lines.append(f"| {label} | {name} | {'yes' if c['converged'] else 'no'} | "
                          f"{c['iterations']} | {c['time'].text()} | {ratio:.2f} |")  # fmt: skip
             print(lines[-1], flush=True)

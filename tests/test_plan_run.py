@@ -73,6 +73,12 @@ def test_a_rerun_solves_nothing_again_and_a_larger_plan_only_the_new(first, with
             k: v for k, v in b.items() if k not in ranking
         }
 
+    # a smaller K afterwards keeps every finished attempt in the index and the set
+    fewer = plan("tripod", 2, seed=5, out=first.folder, gallery=0)
+    assert fewer.solved == 0
+    assert [r["id"] for r in fewer.rows] == [f"tripod-{i:05d}" for i in range(K + 1)]
+    assert [r["id"] for r in read_index(first.folder)] == [r["id"] for r in fewer.rows]
+
 
 def test_a_busy_folder_is_refused_at_once(tmp_path, with_santello):
     holder = subprocess.Popen([sys.executable, "-c", (

@@ -175,19 +175,31 @@ def plan_folders(out: Path, scenarios) -> tuple[list[str], list[Path]]:
 
 def make_job(sc, settings: PlanSettings, name: str, folder: Path, k: int, seed: int,
              force: bool) -> _Job:  # fmt: skip
-    """A scenario's attempts, those done already (same hash, result on disk) resumed."""
+    """A scenario's attempts, those done already (same hash, result on disk) resumed.
+
+    The attempts are 0 ... K - 1 and every later one the folder holds with the same
+    settings: a plan with a smaller K than the folder's keeps the others in its index
+    and its set (it never drops a finished attempt)."""
     for f in (folder, folder / GRASPS):
         remove_stale_temporaries(f)
     base = plan_base_settings(sc, settings)
-    tasks = [AttemptTask(id=f"{name}-{i:05d}", index=i, seed=seed, scenario=sc,
-                         space=settings.space, folder=str(folder), simulate=settings.simulate,
-                         hash=attempt_hash(base, seed, i)) for i in range(k)]  # fmt: skip
+
+    def task(i: int) -> AttemptTask:
+        return AttemptTask(id=f"{name}-{i:05d}", index=i, seed=seed, scenario=sc,
+                           space=settings.space, folder=str(folder), simulate=settings.simulate,
+                           hash=attempt_hash(base, seed, i))  # fmt: skip
+
     old = {} if force else {r["id"]: r for r in read_index(folder)}
+    later = sorted({r["index"] for r in old.values()
+                    if isinstance(r.get("index"), int) and r["index"] >= k})  # fmt: skip
+    tasks = [task(i) for i in range(k)]
     rows = {}
-    for t in tasks:
+    for t in tasks + [task(i) for i in later]:
         r = old.get(t.id)
         if (r and r.get("settings_hash") == t.hash and r.get("status") != "error"
                 and grasp_saved(folder, t.id)):  # fmt: skip
+            if t.index >= k:
+                tasks.append(t)
             rows[t.id] = r
     return _Job(name, folder, settings, tasks, rows, list(rows))
 
