@@ -702,7 +702,7 @@ def test_solve_hold(capsys, tmp_path):
     assert main(["solve", "tripod", "--hold", "--full", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "converged        yes" in out
-    assert "force closure    yes, epsilon L1" in out and "(construction: >= 0.0204" in out
+    assert "force closure    yes, epsilon L1" in out and "(construction: >= 0.0408" in out
     assert "pads             thumb_distal" in out
     assert (tmp_path / "tripod_full_all_j1+j2_hold.json").is_file()
 

@@ -71,7 +71,7 @@ def test_cone_edges_have_unit_normal_component_and_the_cone_half_angle():
 
 def test_hold_options_are_checked_and_derive_the_margin_and_the_inset_cone():
     h = HoldOptions()
-    assert h.weight == pytest.approx(1.0) and h.margin == pytest.approx(0.05)
+    assert h.weight == pytest.approx(1.0) and h.margin == pytest.approx(0.1)
     assert h.inset_mu == pytest.approx(0.5 * math.cos(math.pi / 8))
     for bad in (dict(mu=0), dict(mu=-0.1), dict(mass=0.0), dict(gravity=-1), dict(edges=2),
                 dict(edges=8.0), dict(max_force=0.5), dict(mu=float("nan")),
@@ -272,3 +272,11 @@ def test_a_cold_hold_solve_has_one_stage_before_the_forces(held):
     # without the planes and the forces, then solves with both (forces at starting_forces)
     names = [st["stage"] for st in held.info["stages"]]
     assert names == ["without planes", "1 node"], names
+
+
+def test_the_force_budget_is_the_grip_the_physics_check_applies():
+    # the synthesis counts on at most the total normal force the simulated hand squeezes
+    # with (docs/formulation.md, "Hold"): the two constants must not drift apart
+    from pingrasp.sim.forces import F_GRIP
+
+    assert HoldOptions().max_force == F_GRIP

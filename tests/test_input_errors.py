@@ -91,7 +91,7 @@ def test_too_many_nodes(capsys):
         ("[hold]\nmu = -0.5\n", ["[hold] mu must be > 0"]),
         ("[hold]\nmass = 0.0\n", ["[hold] mass must be > 0, got 0.0"]),
         ("[hold]\nedges = 2\n", ["[hold] edges must be a whole number in 3 ... 64"]),
-        ("[hold]\nmass = 5.0\n", ["weight 50 N", "must be below max_force 20 N"]),
+        ("[hold]\nmass = 5.0\n", ["weight 50 N", "must be below max_force 10 N"]),
         ("[hold]\nfriction = 0.5\n", ["[hold]", "friction"]),
     ],
     ids=["mu-zero", "mu-negative", "zero-mass", "two-edges", "too-heavy", "unknown-key"],

@@ -36,7 +36,11 @@ class HoldOptions:
     weight W = mass * gravity [N], the disturbance force along +-x, +-y, +-z, and
     W * L [N m] the disturbance torque about each axis through the object's centre (L
     its characteristic length, the grasp analysis's); ``max_force`` [N]: the bound on
-    the sum of the contacts' normal forces that resists each disturbance; ``max_iter``:
+    the sum of the contacts' normal forces that resists each disturbance (10 N: the grip
+    the physics check squeezes with, ``pingrasp.sim.forces.F_GRIP``, so that the forces
+    a hold grasp counts on are forces the simulated hand applies; with 20 N the
+    synthesis kept grasps that need twice the simulated grip, and 3 of 10 capsule
+    grasps held in MuJoCo against 8 of 10 with 10 N); ``max_iter``:
     IPOPT's iterations per stage of a hold solve (converged hold grasps of the committed
     sweep take at most a few hundred over all stages; a failing one ran into
     SolverOptions.max_iter (1000) in each of its up to six stages); ``acceptable_iter``:
@@ -45,7 +49,7 @@ class HoldOptions:
     the planes' tol = 1e-14 is below what the forces' rows reach).  In the
     analysis's normalised wrench space (unit total normal force, torques over L) the
     twelve disturbances are +-W / max_force along each axis, so that the grasp's
-    Ferrari-Canny epsilon L1 is at least W / max_force / sqrt(6) (0.0204 with the
+    Ferrari-Canny epsilon L1 is at least W / max_force / sqrt(6) (0.0408 with the
     defaults; docs/formulation.md, "Hold").
     """
 
@@ -53,7 +57,7 @@ class HoldOptions:
     edges: int = 8
     mass: float = 0.1
     gravity: float = 10.0
-    max_force: float = 20.0
+    max_force: float = 10.0
     max_iter: int = 300
     acceptable_iter: int = 2
 
