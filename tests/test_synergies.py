@@ -430,6 +430,41 @@ def test_sign_and_offset(santello, hands):
     np.testing.assert_array_equal(m.mean[others], m0.mean[others])
 
 
+def _frame_axis(hand: Hand, joints: np.ndarray, link: str, axis: int) -> np.ndarray:
+    """Column ``axis`` of ``link``'s rotation in the palm frame at the joint coordinates."""
+    import pinocchio as pin
+
+    data = hand.model.createData()
+    pin.framesForwardKinematics(hand.model, data, hand.configuration(joints))
+    return data.oMf[hand.model.getFrameId(link)].rotation[:, axis]
+
+
+def _degrees(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip(a @ b, -1.0, 1.0))))
+
+
+def test_the_thumb_cmc_map_reads_syngrasps_metacarpal(santello, hands):
+    # At the mapped Santello mean, the human hand's thumb metacarpal (its bone, +y, and
+    # its MCP axis, -x) lies where the paradigmatic hand's does (thumb_link2: bone +x,
+    # joint 3 about +z), the nino's 10 deg tilt apart; flipping the sign of either CMC
+    # angle turns one of them round (docs/model.md, "The thumb CMC map").
+    para, human = hands["paradigmatic"], hands["hand"]
+    q_para = map_onto_hand(santello, para).mean
+    bone_ref = _frame_axis(para, q_para, "thumb_link2", 0)
+    mcp_ref = _frame_axis(para, q_para, "thumb_link2", 2)
+    mean = map_onto_hand(santello, human).mean
+    cmc = [human.v_index("thumb_cmc_abd"), human.v_index("thumb_cmc_flex")]
+    for signs in [(1, 1), (1, -1), (-1, 1), (-1, -1)]:
+        q = mean.copy()
+        q[cmc] *= signs
+        bone = _degrees(_frame_axis(human, q, "thumb_metacarpal", 1), bone_ref)
+        mcp = _degrees(-_frame_axis(human, q, "thumb_metacarpal", 0), mcp_ref)
+        if signs == (1, 1):
+            assert bone < 20.0 and mcp < 20.0, (bone, mcp)
+        else:
+            assert max(bone, mcp) > 90.0, (signs, bone, mcp)
+
+
 def test_dropped_unmapped_and_copies(santello, hands):
     base = hands["hand"].spec.synergy_map
     smap = {j: link for j, link in base.items() if not j.startswith("ring_")}
