@@ -12,7 +12,7 @@ from pingrasp.model.mesh_sdf import (
     bvh_of,
     default_spacing,
     fit_error,
-    margin_of,
+    grid_points,
     true_signed_distance,
 )
 
@@ -60,8 +60,26 @@ def test_outside_the_grid_the_distance_keeps_growing(ball):
     assert grad[0] > 0.999 and np.linalg.norm(grad[1:]) < 0.03
 
 
+def test_no_residual_minimum_where_the_grid_ends(ball):
+    """Along a ray out of the ball across the valid box's face, the residual's size
+    |phi grad phi| keeps growing and |grad phi| stays 1: no point near the face holds a
+    digit away from the object (a smoothed norm outside, with slope 0 at the face, and
+    the prefilter's edge made |grad phi| dip there: local minima of J1 27 mm off)."""
+    _, _, smooth = ball
+    ys = ca.SX.sym("y", 3)
+    pair = ca.Function("pair", [ys], list(smooth.phi_and_gradient(ys)))
+    face = smooth.upper[0]
+    sizes, slopes = [], []
+    for x in np.arange(face - 3 * smooth.spacing, face + 3 * smooth.spacing, smooth.spacing / 25):
+        phi, grad = (np.array(v).ravel() for v in pair([x, 0.002, -0.001]))
+        sizes.append(abs(phi[0]) * np.linalg.norm(grad))
+        slopes.append(np.linalg.norm(grad))
+    assert np.all(np.diff(sizes) > 0)
+    assert np.allclose(slopes, 1.0, atol=0.01)
+
+
 def _points(mesh, h):
-    return np.prod((mesh.extents + 2 * margin_of(h)) / h + 5)
+    return grid_points(mesh.extents, h)
 
 
 def test_default_spacing_is_a_thirtieth_of_the_smallest_side_within_the_grid_budget():

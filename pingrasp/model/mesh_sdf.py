@@ -8,11 +8,16 @@
   B-spline (C2, exact derivatives for IPOPT).  The coefficients are scipy's
   prefilter of the samples (``ndimage.spline_filter``: the spline interpolates
   the samples); the spline is CasADi's ``Function.bspline`` on knots h apart,
-  wrapped so that SX expressions call it (``never_inline``).  Outside the grid's
-  valid box [lo, hi], phi(y) = B(c) + sqrt(|y - c|^2 + eps^2) - eps, c = clamp(y),
-  eps = h / 10:
+  wrapped so that SX expressions call it (``never_inline``).  The valid box [lo, hi]
+  lies :data:`GRID_PAD` nodes inside the sampled grid (the prefilter's mirror boundary
+  bends the spline's slope near the grid's edge: by about 25 % one node in).  Outside
+  it, phi(y) = B(c) + |y - c|, c = clamp(y) (the norm unsmoothed, 0 inside the box):
   continuous, growing as the distance does, so a start far from the object still
-  sees it.
+  sees it, and with a slope of 1 across the box's faces, where B's is about 1 too: no
+  point just outside the box has a smaller residual |phi grad phi| than its
+  neighbours inside (a smoothed sqrt(|y - c|^2 + eps^2) - eps, whose slope is 0 at the
+  faces, made that a local minimum of J1 that held digits 25-28 mm from a mesh
+  object).
 * :func:`fit_error`: |B| at the mesh's vertices and at points sampled on its
   faces, i.e. the smooth surface's distance to the true one: RMS and max [m].
 
@@ -40,6 +45,10 @@ MAX_GRID_POINTS = 400_000
 #: the grid extends this many spacings (at least MIN_MARGIN) beyond the mesh
 MARGIN_SPACINGS = 8
 MIN_MARGIN = 0.025
+#: grid nodes sampled beyond the valid box on each side (the prefilter's mirror boundary
+#: bends the spline's slope near the grid's edge, by ~25 % one node in and 0.27 times
+#: less per node further in: ~0.5 % here)
+GRID_PAD = 4
 
 
 def bvh_of(mesh: trimesh.Trimesh) -> coal.BVHModelOBBRSS:
@@ -89,13 +98,21 @@ def default_spacing(mesh: trimesh.Trimesh) -> float:
     """The grid spacing [m]: the smallest side / 30 within [0.5, 4] mm, grown to fit the grid."""
     lo, hi = SPACING_RANGE
     h = float(np.clip(np.min(mesh.extents) / SPACING_DIVISOR, lo, hi))
-    while np.prod((mesh.extents + 2 * margin_of(h)) / h + 5) > MAX_GRID_POINTS:
+    while grid_points(mesh.extents, h) > MAX_GRID_POINTS:
         h *= 1.1
     return h
 
 
 def margin_of(h: float) -> float:
     return max(MARGIN_SPACINGS * h, MIN_MARGIN)
+
+
+def grid_points(extents, h: float) -> float:
+    """The nodes of spacing ``h`` that :data:`MAX_GRID_POINTS` counts around a mesh of these
+    sides: the valid box and two nodes beyond it on each side (the padding's further
+    ``GRID_PAD - 2`` rows are not counted: they keep the spacings of the grids before
+    the padding grew)."""
+    return float(np.prod((np.asarray(extents) + 2 * margin_of(h)) / h + 5))
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,7 +129,7 @@ class SmoothDistance:
     @classmethod
     def fit(cls, mesh, bvh, spacing: float) -> SmoothDistance:
         h = float(spacing)
-        m = margin_of(h) + 2 * h  # the outer node row only pads the prefilter
+        m = margin_of(h) + GRID_PAD * h  # the outer GRID_PAD node rows pad the prefilter
         lo, hi = mesh.bounds[0] - m, mesh.bounds[1] + m
         axes = [np.arange(lo[i], hi[i] + 0.5 * h, h) for i in range(3)]
         grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
@@ -122,16 +139,16 @@ class SmoothDistance:
         spline = ca.Function.bspline("phi_grid", knots, coeffs.ravel(order="F"), [3, 3, 3], 1, {})
         y = ca.MX.sym("y", 3)
         wrapped = ca.Function("phi_mesh", [y], [spline(y)], {"never_inline": True})
-        lower = np.array([a[1] for a in axes])
-        upper = np.array([a[-2] for a in axes])
+        lower = np.array([a[GRID_PAD] for a in axes])
+        upper = np.array([a[-1 - GRID_PAD] for a in axes])
         return cls(h, lower, upper, wrapped, values.shape)
 
     def phi(self, y):
         """phi(y) [m] (mesh frame), a CasADi expression (or DM for numbers)."""
         c = ca.fmin(ca.fmax(y, self.lower), self.upper)
         e = y - c
-        eps = self.spacing / 10
-        return self.function(c) + ca.sqrt(ca.dot(e, e) + eps**2) - eps
+        ee = ca.dot(e, e)
+        return self.function(c) + ca.if_else(ee > 0, ca.sqrt(ee), 0)
 
     def phi_and_gradient(self, y) -> tuple:
         """(phi(y), grad phi(y)) for an expression (or numbers) y (mesh frame)."""
@@ -156,4 +173,5 @@ def fit_error(mesh, smooth: SmoothDistance, samples: int = 4000, seed: int = 0) 
     return {"rms": float(np.sqrt(np.mean(err**2))), "max": float(err.max()), "points": len(err)}
 
 
-__all__ = ["SmoothDistance", "bvh_of", "default_spacing", "fit_error", "true_signed_distance"]
+__all__ = ["GRID_PAD", "SmoothDistance", "bvh_of", "default_spacing", "fit_error", "grid_points",
+           "true_signed_distance"]  # fmt: skip
