@@ -87,16 +87,20 @@ def test_the_three_finger_grasps_converge_without_penetrating_the_true_meshes(
         assert gap <= COAL_GAP_TOL + v["gap_allowance"][link]
 
 
-def test_a_mesh_object_is_grasped_on_both_true_meshes(dex3):
-    """The bottle mesh (scenarios/dex3_bottle.toml), full model, and the jar mesh
-    (dex3_jar.toml), the derived basis at n_z = 5: the hand's meshes and the object's
-    true mesh both checked by the verdict.  (Each does not close with the other model:
-    docs/hands.md.)"""
+@pytest.mark.parametrize("name", ["dex3_bottle", "dex3_jar"])
+@pytest.mark.parametrize("model", ["full", "synergy"])
+def test_a_mesh_object_is_grasped_by_both_models_on_the_true_meshes(dex3, name, model):
+    """The bottle mesh (scenarios/dex3_bottle.toml) and the grooved jar (dex3_jar.toml),
+    each from the start its plan search chose (docs/hands.md): the full model and the
+    derived basis at n_z = 5 both converge from the same start, the hand's meshes and the
+    object's true mesh both checked by the verdict."""
     from pingrasp.study.solver import solve
 
-    for name, more in (("dex3_bottle", {}), ("dex3_jar", {"n_z": 5, "nodes": 1})):
-        r = solve(REPO / "scenarios" / f"{name}.toml", **more)
-        _check_mesh_grasp(r)
+    more = {"model": "synergy", "n_z": 5} if model == "synergy" else {}
+    r = solve(REPO / "scenarios" / f"{name}.toml", **more)
+    assert r.model == model and (model == "full" or r.n_z == 5)
+    assert r.J1 <= 1e-12 and abs(r.J2) <= 1e-10
+    _check_mesh_grasp(r)
 
 
 def _check_mesh_grasp(r) -> None:
