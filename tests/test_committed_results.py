@@ -3,7 +3,12 @@
 Each sweep of docs/make_results.py is run again into a temporary folder with the same
 settings and its CSV tables compared cell by cell with the committed ones: a change of
 the code that changes a result and was committed without regenerating fails here.
-Solve times are left out (they are the machine's, not the code's).  The constrained
+Solve times are left out (they are the machine's, not the code's), and numbers are
+equal when they agree to 1e-5 relative or are both below 1e-15 (the noise of a
+converged J1 [m^2], J2 (machine epsilon: -2.2e-16, -4.4e-16) or penetration [m];
+no column has a meaningful value below it): the same code on another CPU gives
+J1 = 5.074341e-21 m^2 for 5.074342e-21 (the objects sweep's box, measured on an AMD
+and an Intel CPU: BLAS and rounding), which is no result of the code.  The constrained
 sweeps' rows converge through hundreds of IPOPT iterations, and on another machine
 two of them were seen to take other iterations with the same code: regenerate the
 results there (python docs/make_results.py --jobs 2 --force) and commit them.
@@ -25,6 +30,29 @@ def _make_results():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+#: numbers equal to this relative tolerance, or both below NOISE, are the same result
+RELATIVE, NOISE = 1e-5, 1e-15
+
+
+def same_cell(a: str, b: str) -> bool:
+    """Whether two cells of a table hold the same result (module docstring)."""
+    if a == b:
+        return True
+    try:
+        x, y = float(a), float(b)
+    except ValueError:
+        return False
+    big = max(abs(x), abs(y))
+    return big <= NOISE or abs(x - y) <= RELATIVE * big
+
+
+def test_cells_compare_numbers_to_their_noise_and_everything_else_exactly():
+    assert same_cell("5.074342e-21", "5.074341e-21")
+    assert same_cell("7.5e-24", "3.1e-25") and same_cell("-2.22e-16", "-4.44e-16")
+    assert not same_cell("1.0e-12", "1.1e-12") and not same_cell("12", "13")
+    assert not same_cell("yes", "no") and not same_cell("0.141", "0.142")
 
 
 def _table(path: Path) -> tuple[list[str], list[list[str]]]:
@@ -52,7 +80,7 @@ def test_the_committed_tables_are_what_the_code_computes(name, santello_csv, tmp
         new_head, new = _table(tmp_path / "tables" / path.name)
         assert new_head == head, path.name
         for line, (a, b) in enumerate(zip(old, new, strict=True), start=2):
-            diff = [(h, x, y) for h, x, y in zip(head, a, b, strict=True) if x != y]
+            diff = [(h, x, y) for h, x, y in zip(head, a, b, strict=True) if not same_cell(x, y)]
             assert not diff, f"docs/results/{name}/{path.name} line {line}: {diff[:3]}"
 
 
@@ -75,5 +103,9 @@ def test_the_committed_hold_rows_are_what_the_code_computes(santello_csv, tmp_pa
     committed = {line[0]: line for line in old}
     assert [line[0] for line in new] == ["15", "full"]
     for line in new:
-        diff = [(h, x, y) for h, x, y in zip(head, committed[line[0]], line, strict=True) if x != y]
+        diff = [
+            (h, x, y)
+            for h, x, y in zip(head, committed[line[0]], line, strict=True)
+            if not same_cell(x, y)
+        ]
         assert not diff, f"docs/results/hold/tripod.csv n_z {line[0]}: {diff[:3]}"
