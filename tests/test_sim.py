@@ -344,16 +344,17 @@ def test_simulation_errors_name_the_problem(tripod):
 
 
 def test_the_pre_grasp_opens_less_where_the_full_opening_enters_the_object():
-    """The box held with the full model: the linearised 10 mm opening swings the index's
-    distal link into the box's next face (1.9 mm); the pre-grasp takes the first smaller
-    opening that keeps out of it (a valid start)."""
+    """The capsule held with the full model: the linearised 10 mm opening swings a link
+    2.7 mm into the capsule (measured on the committed hold sweep's grasp; the box's of
+    2026-12-15 did so by 1.9 mm, its grasp of the 10 N budget keeps out); the pre-grasp
+    takes the first smaller opening that keeps out of it (a valid start)."""
     import mujoco
 
     from pingrasp import solve
     from pingrasp.sim.check import MAX_START_PENETRATION, OPEN, pre_grasp, shifted_posture, touching
     from pingrasp.sim.model import build_model
 
-    r = solve("box", grasp="hold", model="full")
+    r = solve("capsule", grasp="hold", model="full")
     assert r.converged
     sm = build_model(r)
     data = mujoco.MjData(sm.model)
