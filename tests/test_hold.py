@@ -99,7 +99,7 @@ def test_the_starting_forces_are_inside_the_bounds_and_mix_the_squeeze_with_the_
     n = 3 * o.edges
     assert lam0.shape == (12, n)
     # every edge off its bound lambda >= 0 by the even squeeze, each disturbance's total
-    # within the budget (the balance needs less than a tenth of it here)
+    # within the budget
     assert np.all(lam0 >= START_SQUEEZE / n - 1e-15)
     assert np.all(lam0.sum(axis=1) <= 1.0)
     balance = balancing_forces(W, o, floor=0.0)

@@ -179,7 +179,7 @@ def make_job(sc, settings: PlanSettings, name: str, folder: Path, k: int, seed: 
 
     The attempts are 0 ... K - 1 and every later one the folder holds with the same
     settings: a plan with a smaller K than the folder's keeps the others in its index
-    and its set (it never drops a finished attempt)."""
+    and its set (it never drops a finished attempt; ``force`` solves 0 ... K - 1 again)."""
     for f in (folder, folder / GRASPS):
         remove_stale_temporaries(f)
     base = plan_base_settings(sc, settings)
@@ -189,13 +189,13 @@ def make_job(sc, settings: PlanSettings, name: str, folder: Path, k: int, seed: 
                            space=settings.space, folder=str(folder), simulate=settings.simulate,
                            hash=attempt_hash(base, seed, i))  # fmt: skip
 
-    old = {} if force else {r["id"]: r for r in read_index(folder)}
-    later = sorted({r["index"] for r in old.values()
+    found = {r["id"]: r for r in read_index(folder)}
+    later = sorted({r["index"] for r in found.values()
                     if isinstance(r.get("index"), int) and r["index"] >= k})  # fmt: skip
     tasks = [task(i) for i in range(k)]
     rows = {}
     for t in tasks + [task(i) for i in later]:
-        r = old.get(t.id)
+        r = None if force and t.index < k else found.get(t.id)
         if (r and r.get("settings_hash") == t.hash and r.get("status") != "error"
                 and grasp_saved(folder, t.id)):  # fmt: skip
             if t.index >= k:
