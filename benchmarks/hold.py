@@ -77,10 +77,9 @@ def answer_case(solver, sc, repeats: int) -> dict:
 def nnls_forces(prob, x0, p):
     """The earlier start: each disturbance's NNLS balance alone (plus 1e-4)."""
     from pingrasp.nlp.blocks.hold import balancing_forces
+    from pingrasp.nlp.start import set_forces
 
-    lam = balancing_forces(prob.evaluate(x0, p)["wrench_basis"], prob.hold)
-    for b, row in zip(prob.x_layout.select("forces"), lam, strict=True):
-        x0[b.slice] = row
+    set_forces(prob, x0, balancing_forces(prob.evaluate(x0, p)["wrench_basis"], prob.hold))
 
 
 def zero_forces(prob, x0, p):

@@ -45,8 +45,11 @@ def cold_start(prob, obj, q0: np.ndarray, trajectory=None) -> np.ndarray:
 def guess_forces(prob, x0: np.ndarray, p: np.ndarray) -> None:
     """Set a hold problem's forces in ``x0`` to their start at x0's contacts
     (:func:`~pingrasp.nlp.blocks.hold.starting_forces`)."""
-    W = prob.evaluate(x0, p)["wrench_basis"]
-    lam = starting_forces(W, prob.hold)
+    set_forces(prob, x0, starting_forces(prob.evaluate(x0, p)["wrench_basis"], prob.hold))
+
+
+def set_forces(prob, x0: np.ndarray, lam) -> None:
+    """Write a hold problem's forces unknowns (12 rows, one per disturbance) into ``x0``."""
     for b, row in zip(prob.x_layout.select("forces"), lam, strict=True):
         x0[b.slice] = row
 
