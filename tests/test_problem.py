@@ -277,3 +277,25 @@ def test_a_problem_built_directly_checks_its_contacts_and_nodes(solver):
         GraspProblem(hand, Sphere, ["thumb", "index", "index_distal"])
     with pytest.raises(ScenarioError, match="at most 200"):
         GraspProblem(hand, Sphere, ["thumb", "index"], nodes=10000)
+
+
+def test_ipopt_solvers_are_made_without_casadis_evaluation_warnings(monkeypatch):
+    """A trial point IPOPT rejects may evaluate to NaN; CasADi's warning about it is off
+    (the solve's status records what IPOPT made of it)."""
+    import casadi as ca
+
+    from pingrasp.nlp import problem as module
+
+    made, original = [], ca.nlpsol
+
+    def nlpsol(name, plugin, nlp, opts):
+        made.append(opts)
+        return original(name, plugin, nlp, opts)
+
+    monkeypatch.setattr(module.ca, "nlpsol", nlpsol)
+    sc = Scenario.load("tripod").replace(model="full", objective="j1", nodes=1)
+    from pingrasp.study.solver import Solver
+
+    r = Solver().solve(sc)
+    assert r.converged and made
+    assert all(opts["show_eval_warnings"] is False for opts in made)

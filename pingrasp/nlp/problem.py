@@ -52,6 +52,7 @@ from .blocks.planes import SeparatingPlanes, SeparationConstraints, TangentPlane
 from .blocks.region import CORE_FRACTION, ContactRegion
 from .blocks.tangency import Tangency
 from .options import HoldOptions, ReachBounds, SolverOptions
+from .threads import limit_solver_threads
 
 # what "converged" means (paper Tables 1-2 reach ~1e-12)
 J1_TOL = 1e-12  # m^2
@@ -277,7 +278,12 @@ class GraspProblem:
         return opts
 
     def _nlpsol(self, planes: bool, warm: bool, derivatives: dict) -> ca.Function:
-        opts = {"ipopt": self.ipopt_options(planes, warm), "print_time": False, **derivatives}
+        # a trial point IPOPT rejects may evaluate to NaN (a contact deep inside the
+        # object: J2's direction 0 / 0); IPOPT then shortens its step, which the result's
+        # status records: CasADi's warning about it would only flood the terminal
+        opts = {"ipopt": self.ipopt_options(planes, warm), "print_time": False,
+                "show_eval_warnings": False, **derivatives}  # fmt: skip
+        limit_solver_threads()
         solver = ca.nlpsol("grasp", "ipopt", self._nlp, opts)
         if not derivatives:
             for key, name in (("grad_f", "nlp_grad_f"), ("jac_g", "nlp_jac_g"),
