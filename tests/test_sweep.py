@@ -417,3 +417,29 @@ def test_a_smaller_sweep_removes_the_tables_of_the_grasps_it_did_not_run(tmp_pat
     assert on_disk["removed_stale_tables"] == summary["removed_stale_tables"]
     assert list(on_disk["counts"]) == ["tripod"]
     assert sweep.make_tables(rows[:1], tmp_path)["removed_stale_tables"] == []
+
+
+def test_a_mesh_objects_rows_hash_its_content_not_where_it_lies(tmp_path):
+    """The same scenario and mesh in two folders: the same settings hash (a moved
+    checkout, a cluster mounting it elsewhere, resumes); another mesh: another hash."""
+    import shutil
+
+    from pingrasp.study.scenario import Scenario, resolve_scenario_path
+    from pingrasp.study.sweep.settings import scenario_settings, settings_hash
+
+    source = resolve_scenario_path("bottle")
+    hashes, files = [], []
+    for name in ("a", "b"):
+        folder = tmp_path / name
+        (folder / "meshes").mkdir(parents=True)
+        shutil.copy(source, folder / "bottle.toml")
+        shutil.copy(source.parent / "meshes" / "bottle.ply", folder / "meshes" / "bottle.ply")
+        settings = scenario_settings(Scenario.load(folder / "bottle.toml"))
+        hashes.append(settings_hash(settings))
+        files.append(settings["object_file"])
+        assert settings["scenario"]["object"]["file"] == "bottle.ply"
+    assert hashes[0] == hashes[1] and files[0] != files[1]
+    other = source.parent / "meshes" / "jar.ply"  # another mesh under the same name
+    shutil.copy(other, tmp_path / "b" / "meshes" / "bottle.ply")
+    moved = Scenario.load(tmp_path / "b" / "bottle.toml")
+    assert settings_hash(scenario_settings(moved)) != hashes[0]

@@ -4,10 +4,11 @@
 its ``non_penetration``), the increment bounds, the IPOPT options, the content of
 the hand's URDF and spec, the content of the synergy matrix
 (:meth:`Scenario.synergy_source`: the scenario's file, else $PINGRASP_SYNERGIES, else
-the hand's default basis; its path too, which the hash leaves out), the
-grasp-analysis settings (:data:`~pingrasp.analysis.grasp.QUALITY`) and the row
-format; :func:`settings_hash` is the sha256 a row carries.  A row on disk with
-another hash is solved again.
+the hand's default basis; its path too, which the hash leaves out), a mesh object's
+file by name and content (its path too, left out of the hash), the grasp-analysis
+settings (:data:`~pingrasp.analysis.grasp.QUALITY`) and the row format;
+:func:`settings_hash` is the sha256 a row carries.  A row on disk with another hash
+is solved again.
 """
 
 from __future__ import annotations
@@ -54,10 +55,25 @@ def other_fields(sc) -> dict:
     return out
 
 
+def _object_file(scenario: dict) -> str | None:
+    """A mesh object's file path, replaced in ``scenario`` (the :meth:`Scenario.to_dict`)
+    by the file's name and the sha256 of its bytes: where the mesh lies does not decide
+    a result, its content does (a moved checkout, a cluster that mounts the folder
+    elsewhere: the same rows).  None for an object without a file."""
+    obj = scenario.get("object")
+    path = obj.get("file") if isinstance(obj, dict) else None
+    if not path:
+        return None
+    scenario["object"] = {**obj, "file": Path(path).name, "file_sha256": file_digest(path)}
+    return str(path)
+
+
 def scenario_settings(sc) -> dict:
     """Everything that decides a row's result, as JSON data (what the row's hash covers)."""
+    scenario = sc.to_dict()
+    mesh = _object_file(scenario)
     settings = {
-        "scenario": sc.to_dict(),
+        "scenario": scenario,
         "spec": None if sc.spec is None else Path(sc.spec).name,
         "spec_sha256": file_digest(Path(sc.spec)) if sc.spec else None,
         "hand_files_sha256": _hand_files(sc),
@@ -69,6 +85,8 @@ def scenario_settings(sc) -> dict:
         "quality": dict(QUALITY),
         "row_format": ROW_FORMAT,
     }
+    if mesh is not None:
+        settings["object_file"] = mesh
     if sc.model == "synergy":
         path = sc.synergy_source()
         settings["synergy_file"] = None if path is None else str(path)
@@ -76,9 +94,14 @@ def scenario_settings(sc) -> dict:
     return settings
 
 
+#: the settings that are paths: shown in a row, left out of its hash
+PATHS = ("synergy_file", "object_file")
+
+
 def settings_hash(settings: dict) -> str:
-    """sha256 of the settings, paths left out (a moved synergy file is the same matrix)."""
-    keyed = {k: v for k, v in settings.items() if k != "synergy_file"}
+    """sha256 of the settings, paths left out (a moved synergy file is the same matrix, a
+    moved mesh the same object: their contents are hashed)."""
+    keyed = {k: v for k, v in settings.items() if k not in PATHS}
     text = json.dumps(keyed, sort_keys=True, default=json_default)
     return hashlib.sha256(text.encode()).hexdigest()
 
