@@ -10,7 +10,8 @@ synergies at N nodes, non-interpenetration at the final node, and writes:
 * ``OUT/ocp.csv``: one row per case (converged, J1, J2, coal penetration at the final
   node, effort, iterations, OCP solve time, variables, constraints, the code digest);
   a case that fails is a row that says so;
-* ``OUT/<grasp>_<model>.json/.npz``: each result (its time grid, velocities, torques);
+* ``OUT/<grasp>_<model>.json/.npz``: each result (its time grid, velocities, torques;
+  the hand's URDF named relative to the repository);
 * ``OUT/<grasp>_<model>_{angles,velocities,torques,wrist}.png`` for n_z = 5 and the full
   model: joint angles, velocities and torques over time, and the wrist speed against
   the minimum-jerk profile of human reaching (pingrasp.analysis.reach);
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import os
 import sys
 import time
@@ -121,6 +123,8 @@ def main(argv=None) -> int:
             rows.append(row_of(grasp, model, sc, r, ocp, digest))
             write_csv(rows, args.out / "ocp.csv")
             stem = f"{grasp}_{'full' if model == 'full' else 'nz' + model}"
+            # the hand's URDF relative to the repository: committed files name no machine's path
+            r = dataclasses.replace(r, urdf=os.path.relpath(r.urdf, REPO))
             r.save(args.out / stem)
             if model in FIGURES:
                 figures(ocp.hand, r, args.out, stem)
