@@ -12,6 +12,9 @@ their NLP builds.  Reported:
 * attempts/s, converged/s and distinct holding (force-closure) grasps/s, wall clock;
 * the median time of one attempt (solve, coal, grasp analysis) and the wall time per
   kept (distinct, converged) grasp;
+* the CPU time of the run (this process and the pool's workers, user and system) and
+  the converged grasps per CPU-second: the rate per core, which a host whose other
+  tenants take CPU time (steal) slows less than the wall-clock rates;
 * the parallel efficiency at 2 workers: (rate with 2) / (2 x rate with 1), the same K;
 * that the two runs gave the same index (every column but the time), as they must.
 
@@ -23,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import sys
 import tempfile
 import time
@@ -40,14 +44,23 @@ def run_case(sc, k: int, jobs: int, grasp: str, folder: Path) -> dict:
     """One plan of K attempts from scratch: its summary, rows and wall time."""
     from pingrasp.study.plan import plan
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), cpu_seconds()
     gs = plan(sc, k, seed=0, out=folder, jobs=jobs, grasp=grasp, gallery=0, force=True)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
     s = gs.summary()
     conv = s["converged"]
-    return {"wall": wall, "summary": s, "rows": gs.rows, "attempts_per_s": k / wall,
+    return {"wall": wall, "cpu": cpu, "summary": s, "rows": gs.rows, "attempts_per_s": k / wall,
             "converged_per_s": conv / wall, "holding_per_s": s["holding"] / wall,
+            "converged_per_cpu_s": conv / cpu,
             "per_kept": wall / s["distinct"] if s["distinct"] else None}  # fmt: skip
+
+
+def cpu_seconds() -> float:
+    """CPU time [s] of this process and of its finished children (the pool's workers,
+    which a plan joins before it returns), user and system."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def same_rows(a: list[dict], b: list[dict]) -> bool:
@@ -60,7 +73,7 @@ def same_rows(a: list[dict], b: list[dict]) -> bool:
 def table(results: list[dict]) -> str:
     head = ("| mode | K | workers | wall [s] | converged | distinct kept | holding (FC) | "
             "attempts/s | converged/s | holding/s | median attempt [s] | wall per kept [s] | "
-            "efficiency | same index |")  # fmt: skip
+            "CPU [s] | converged per CPU-s | efficiency | same index |")  # fmt: skip
     out = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in results:
         s = r["summary"]
@@ -71,7 +84,8 @@ def table(results: list[dict]) -> str:
             f"| {r['mode']} | {r['k']} | {r['jobs']} | {r['wall']:.1f} | {s['converged']} | "
             f"{s['distinct']} | {s['holding']} | {r['attempts_per_s']:.2f} | "
             f"{r['converged_per_s']:.2f} | {r['holding_per_s']:.2f} | "
-            f"{s['median_time_s']:.3f} | {kept} | {eff} | {same} |"
+            f"{s['median_time_s']:.3f} | {kept} | {r['cpu']:.1f} | "
+            f"{r['converged_per_cpu_s']:.2f} | {eff} | {same} |"
         )
     return "\n".join(out)
 
