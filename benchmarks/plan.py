@@ -5,9 +5,12 @@
 For each mode (``hold``: the plan's default, force closure by construction; ``touch``: the
 constrained grasp, non-interpenetration at the final node) and each K, the tripod plan
 (scenarios/tripod.toml, Santello's 15 synergies, N = 1, seed 0) is run from scratch
-(``force=True``) with ``jobs = 1`` (in this process) and ``jobs = 2`` (the process pool:
-each worker builds its NLP once), end to end: wall time including the workers' start and
-their NLP builds.  Reported:
+(``force=True``) with ``jobs = 1`` and ``jobs = 2`` (the process pool: each worker builds
+its NLP once), each in a fresh process, end to end: wall and CPU time include that
+process's start, its imports and every NLP build, as a user's ``pingrasp plan`` pays
+them (until 2026-12-22 the ``jobs = 1`` runs ran in this process and reused the NLP the
+first K had built, which the ``jobs = 2`` runs' workers built again: the efficiency
+was measured against a 1-worker run that paid no build).  Reported:
 
 * attempts/s, converged/s and distinct holding (force-closure) grasps/s, wall clock;
 * the median time of one attempt (solve, coal, grasp analysis) and the wall time per
@@ -25,6 +28,7 @@ noisy: compare the ratios measured in the same run, not absolute times across ru
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import resource
 import sys
@@ -41,18 +45,30 @@ DEFAULT_CSV = REPO.parent / "shared" / "data" / "santello_synergies.csv"
 
 
 def run_case(sc, k: int, jobs: int, grasp: str, folder: Path) -> dict:
-    """One plan of K attempts from scratch: its summary, rows and wall time."""
+    """One plan of K attempts from scratch, in a fresh process (as ``pingrasp plan`` runs:
+    its imports and NLP builds counted for every worker count alike): its summary, rows,
+    wall time and CPU time (that process's and its workers')."""
+    ctx = multiprocessing.get_context("spawn")
+    queue = ctx.Queue()
+    t0, c0 = time.perf_counter(), cpu_seconds()
+    proc = ctx.Process(target=plan_in_process, args=(queue, sc, k, jobs, grasp, str(folder)))
+    proc.start()
+    summary, rows = queue.get()
+    proc.join()
+    wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
+    conv = summary["converged"]
+    return {"wall": wall, "cpu": cpu, "summary": summary, "rows": rows,
+            "attempts_per_s": k / wall, "converged_per_s": conv / wall,
+            "holding_per_s": summary["holding"] / wall, "converged_per_cpu_s": conv / cpu,
+            "per_kept": wall / summary["distinct"] if summary["distinct"] else None}  # fmt: skip
+
+
+def plan_in_process(queue, sc, k: int, jobs: int, grasp: str, folder: str) -> None:
+    """The plan, in the process :func:`run_case` starts: (summary, rows) into ``queue``."""
     from pingrasp.study.plan import plan
 
-    t0, c0 = time.perf_counter(), cpu_seconds()
-    gs = plan(sc, k, seed=0, out=folder, jobs=jobs, grasp=grasp, gallery=0, force=True)
-    wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
-    s = gs.summary()
-    conv = s["converged"]
-    return {"wall": wall, "cpu": cpu, "summary": s, "rows": gs.rows, "attempts_per_s": k / wall,
-            "converged_per_s": conv / wall, "holding_per_s": s["holding"] / wall,
-            "converged_per_cpu_s": conv / cpu,
-            "per_kept": wall / s["distinct"] if s["distinct"] else None}  # fmt: skip
+    gs = plan(sc, k, seed=0, out=Path(folder), jobs=jobs, grasp=grasp, gallery=0, force=True)
+    queue.put((gs.summary(), gs.rows))
 
 
 def cpu_seconds() -> float:
