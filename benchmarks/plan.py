@@ -53,7 +53,7 @@ def run_case(sc, k: int, jobs: int, grasp: str, folder: Path) -> dict:
     t0, c0 = time.perf_counter(), cpu_seconds()
     proc = ctx.Process(target=plan_in_process, args=(queue, sc, k, jobs, grasp, str(folder)))
     proc.start()
-    summary, rows = queue.get()
+    summary, rows = result_of(proc, queue)
     proc.join()
     wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
     conv = summary["converged"]
@@ -61,6 +61,19 @@ def run_case(sc, k: int, jobs: int, grasp: str, folder: Path) -> dict:
             "attempts_per_s": k / wall, "converged_per_s": conv / wall,
             "holding_per_s": summary["holding"] / wall, "converged_per_cpu_s": conv / cpu,
             "per_kept": wall / summary["distinct"] if summary["distinct"] else None}  # fmt: skip
+
+
+def result_of(proc, queue):
+    """What ``proc`` put into ``queue``; an error, not a hang, when it died without."""
+    import queue as queues
+
+    while True:
+        try:
+            return queue.get(timeout=5)
+        except queues.Empty:
+            if not proc.is_alive():
+                raise RuntimeError(f"the plan's process ended (exit code {proc.exitcode}) "
+                                   "without a result") from None  # fmt: skip
 
 
 def plan_in_process(queue, sc, k: int, jobs: int, grasp: str, folder: str) -> None:
