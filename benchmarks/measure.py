@@ -64,6 +64,16 @@ def _g(x: float, digits: int) -> str:
     return f"{x:.{digits}g}"
 
 
+def process_and_children_cpu() -> float:
+    """CPU seconds (user and system) of this process and of its finished children (a
+    sweep's or a plan's worker processes, joined before the caller reads this)."""
+    import resource
+
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def timed(fn, *args, **kwargs):
     """(result, wall [s], process CPU [s]) of one call."""
     c0, t0 = time.process_time(), time.perf_counter()

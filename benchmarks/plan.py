@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import multiprocessing
 import os
-import resource
 import sys
 import tempfile
 import time
@@ -39,7 +38,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "benchmarks"))
-from measure import cpu_info  # noqa: E402
+from measure import cpu_info, process_and_children_cpu  # noqa: E402
 
 DEFAULT_CSV = REPO.parent / "shared" / "data" / "santello_synergies.csv"
 
@@ -50,12 +49,12 @@ def run_case(sc, k: int, jobs: int, grasp: str, folder: Path) -> dict:
     wall time and CPU time (that process's and its workers')."""
     ctx = multiprocessing.get_context("spawn")
     queue = ctx.Queue()
-    t0, c0 = time.perf_counter(), cpu_seconds()
+    t0, c0 = time.perf_counter(), process_and_children_cpu()
     proc = ctx.Process(target=plan_in_process, args=(queue, sc, k, jobs, grasp, str(folder)))
     proc.start()
     summary, rows = result_of(proc, queue)
     proc.join()
-    wall, cpu = time.perf_counter() - t0, cpu_seconds() - c0
+    wall, cpu = time.perf_counter() - t0, process_and_children_cpu() - c0
     conv = summary["converged"]
     return {"wall": wall, "cpu": cpu, "summary": summary, "rows": rows,
             "attempts_per_s": k / wall, "converged_per_s": conv / wall,
@@ -82,14 +81,6 @@ def plan_in_process(queue, sc, k: int, jobs: int, grasp: str, folder: str) -> No
 
     gs = plan(sc, k, seed=0, out=Path(folder), jobs=jobs, grasp=grasp, gallery=0, force=True)
     queue.put((gs.summary(), gs.rows))
-
-
-def cpu_seconds() -> float:
-    """CPU time [s] of this process and of its finished children (the pool's workers,
-    which a plan joins before it returns), user and system."""
-    own = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def same_rows(a: list[dict], b: list[dict]) -> bool:

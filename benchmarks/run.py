@@ -61,6 +61,7 @@ from measure import (  # noqa: E402
     loglog_slope,
     now,
     per_call,
+    process_and_children_cpu,
     python_command,
     timed,
     versions,
@@ -783,14 +784,6 @@ SWEEP_VARIANTS = {
     "now, with the L-infinity hull of every row": (None, True),
     SWEEP_BEFORE: (BEFORE, True),
 }
-
-
-def process_and_children_cpu() -> float:
-    """CPU seconds of this process and of its finished children (the sweep's workers)."""
-    import resource
-
-    ch = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return time.process_time() + ch.ru_utime + ch.ru_stime
 
 
 def run_sweeps(b: Bench, jobs: int, settings: dict | None, linf: bool | None) -> dict:
