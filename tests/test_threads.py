@@ -1,9 +1,5 @@
 """pingrasp.nlp.threads: CasADi's IPOPT (MUMPS) solves on one BLAS thread."""
 
-import ctypes
-from pathlib import Path
-
-import casadi
 import pytest
 
 from pingrasp.nlp import threads
@@ -13,10 +9,9 @@ from pingrasp.study.scenario import Scenario
 @pytest.fixture
 def casadi_openblas():
     """CasADi's bundled OpenBLAS, set to 2 threads for the test and limited afresh after."""
-    paths = sorted(Path(casadi.__file__).parent.glob("libcasadi-tp-openblas*"))
-    if not paths:
+    lib = threads.casadi_openblas()
+    if lib is None:
         pytest.skip("this CasADi wheel bundles no OpenBLAS")
-    lib = ctypes.CDLL(str(paths[0]))
     lib.openblas_set_num_threads(2)
     threads.limit_solver_threads.cache_clear()
     yield lib

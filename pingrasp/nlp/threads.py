@@ -27,22 +27,30 @@ from pathlib import Path
 SOLVER_THREADS = 1
 
 
-@functools.cache
-def limit_solver_threads() -> int | None:
-    """Set CasADi's bundled OpenBLAS to :data:`SOLVER_THREADS`; its thread count after,
-    or None where CasADi bundles no OpenBLAS (another platform's wheel, or a build that
-    uses the system's BLAS: nothing is changed then)."""
+def casadi_openblas() -> ctypes.CDLL | None:
+    """The OpenBLAS CasADi bundles (the one MUMPS calls), or None where CasADi bundles
+    none (another platform's wheel, or a build that uses the system's BLAS)."""
     import casadi
 
-    folder = Path(casadi.__file__).parent
-    for path in sorted(folder.glob("libcasadi-tp-openblas*")):
+    for path in sorted(Path(casadi.__file__).parent.glob("libcasadi-tp-openblas*")):
         try:
             lib = ctypes.CDLL(str(path))
-            lib.openblas_set_num_threads(ctypes.c_int(SOLVER_THREADS))
-            return int(lib.openblas_get_num_threads())
-        except (OSError, AttributeError):  # not loadable here, or no such symbol
+        except OSError:  # not loadable here
             continue
+        if all(hasattr(lib, f"openblas_{op}_num_threads") for op in ("set", "get")):
+            return lib
     return None
 
 
-__all__ = ["SOLVER_THREADS", "limit_solver_threads"]
+@functools.cache
+def limit_solver_threads() -> int | None:
+    """Set CasADi's bundled OpenBLAS to :data:`SOLVER_THREADS`; its thread count after,
+    or None where there is none (:func:`casadi_openblas`: nothing is changed then)."""
+    lib = casadi_openblas()
+    if lib is None:
+        return None
+    lib.openblas_set_num_threads(ctypes.c_int(SOLVER_THREADS))
+    return int(lib.openblas_get_num_threads())
+
+
+__all__ = ["SOLVER_THREADS", "casadi_openblas", "limit_solver_threads"]
