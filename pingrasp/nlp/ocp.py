@@ -31,8 +31,7 @@ from .blocks.base import Bounds, Construction, Selection
 from .blocks.chain import ReachChain
 from .blocks.dynamics import DynamicReach, TerminalContacts, TerminalGrasp
 from .options import DynamicsOptions
-from .problem import CONSTRAINT_TOL, J1_TOL, J2_TOL, GraspProblem
-from .threads import limit_solver_threads
+from .problem import CONSTRAINT_TOL, J1_TOL, J2_TOL, GraspProblem, ipopt_solver
 
 #: URDF effort limits at or above this [N m] are "none given" (Pinocchio reads a
 #: missing limit as the largest double)
@@ -168,13 +167,7 @@ class ReachOCP:
 
     def _solver(self, planes: bool) -> ca.Function:
         if planes not in self._solvers:
-            opts = {
-                "ipopt": self.ipopt_options(),
-                "print_time": False,
-                "show_eval_warnings": False,
-            }  # as GraspProblem's solvers
-            limit_solver_threads()
-            self._solvers[planes] = ca.nlpsol("reach_ocp", "ipopt", self._nlp, opts)
+            self._solvers[planes] = ipopt_solver("reach_ocp", self._nlp, self.ipopt_options())
         return self._solvers[planes]
 
     # -- solving ----------------------------------------------------------------------------

@@ -62,6 +62,21 @@ CONSTRAINT_TOL = 1e-8  # largest violation of any row (chain [rad, m], coordinat
 TERMS = ("J1", "J2")
 
 
+def ipopt_solver(name: str, nlp: dict, ipopt: dict, casadi_options=None) -> ca.Function:
+    """CasADi's IPOPT solver of ``nlp`` with IPOPT's options ``ipopt`` (and CasADi's own
+    ``casadi_options``), its BLAS on one thread
+    (:func:`~pingrasp.nlp.threads.limit_solver_threads`).
+
+    A trial point IPOPT rejects may evaluate to NaN (a contact deep inside the object:
+    J2's direction 0 / 0); IPOPT then shortens its step, which the result's status
+    records, so CasADi's warning about it is off: it would only flood the terminal.
+    """
+    limit_solver_threads()
+    opts = {"ipopt": ipopt, "print_time": False, "show_eval_warnings": False,
+            **(casadi_options or {})}  # fmt: skip
+    return ca.nlpsol(name, "ipopt", nlp, opts)
+
+
 @dataclass(frozen=True)
 class Solution:
     """One solve of a built problem: its result and the data only this solve has.
@@ -278,13 +293,7 @@ class GraspProblem:
         return opts
 
     def _nlpsol(self, planes: bool, warm: bool, derivatives: dict) -> ca.Function:
-        # a trial point IPOPT rejects may evaluate to NaN (a contact deep inside the
-        # object: J2's direction 0 / 0); IPOPT then shortens its step, which the result's
-        # status records: CasADi's warning about it would only flood the terminal
-        opts = {"ipopt": self.ipopt_options(planes, warm), "print_time": False,
-                "show_eval_warnings": False, **derivatives}  # fmt: skip
-        limit_solver_threads()
-        solver = ca.nlpsol("grasp", "ipopt", self._nlp, opts)
+        solver = ipopt_solver("grasp", self._nlp, self.ipopt_options(planes, warm), derivatives)
         if not derivatives:
             for key, name in (("grad_f", "nlp_grad_f"), ("jac_g", "nlp_jac_g"),
                               ("hess_lag", "nlp_hess_l")):  # fmt: skip
@@ -543,5 +552,6 @@ __all__ = [
     "HoldOptions",
     "ReachBounds",
     "Solution",
+    "ipopt_solver",
     "SolverOptions",
 ]
