@@ -99,3 +99,49 @@ def test_adding_a_block_touches_no_other_block(hand):
     r, e = plain.solve(Sphere(radius=0.03), q0), extra.solve(Sphere(radius=0.03), q0)
     assert r.converged and e.converged
     np.testing.assert_allclose(e.x[: plain.n_variables], r.x, atol=1e-8)
+
+
+class LaterRow(ExtraRow):
+    """The same block, off in the stage that first closes the grasp."""
+
+    closing = False
+
+
+class WithLater(GraspProblem):
+    def default_blocks(self) -> tuple:
+        return super().default_blocks() + (LaterRow(),)
+
+
+def test_the_closing_nlp_is_the_whole_one_without_the_blocks_off_there(hand):
+    """Construction.opening and GraspProblem.closing: what a block with closing = False
+    adds is left out of the closing NLP, which is the rest in order, and a stage without
+    planes solves it with that block's unknown kept at its start."""
+    args = (hand, Sphere, ["thumb", "index", "middle"])
+    plain, later = GraspProblem(*args, nodes=1), WithLater(*args, nodes=1)
+    assert plain.closing is None  # nothing is off in the paper's problem
+    c = later.closing
+    assert c.x_layout.names == plain.x_layout.names and c.g_layout.names == plain.g_layout.names
+    np.testing.assert_array_equal(c.x_index, np.arange(plain.n_variables))
+    assert c.nlp["x"].numel() == plain.n_variables == later.n_variables - 1
+    assert c.nlp["g"].numel() == plain.n_constraints == later.n_constraints - 1
+    q0 = Scenario.load("tripod").initial_configuration(hand)
+    x0 = later.initial_guess(Sphere(radius=0.03), q0)
+    x0[later.x_layout.slice("extra")] = 0.25
+    r = later.solution(Sphere(radius=0.03), q0, x0)
+    assert r.result.converged
+    assert r.result.x[later.x_layout.slice("extra")] == 0.25  # not in the NLP solved
+    assert r.lam_g.shape == (later.n_constraints,) and r.lam_x.shape == (later.n_variables,)
+    assert r.lam_g[later.g_layout.slice("extra")] == 0.0
+
+
+def test_planes_and_forces_are_off_in_the_closing_nlp(with_santello):
+    from pingrasp.study.solver import Solver
+
+    sc = Scenario.load("tripod").replace(grasp="hold", nodes=1, non_penetration="final")
+    prob = Solver().problem(sc)
+    c = prob.closing
+    assert set(prob.x_layout.names) - set(c.x_layout.names) == {"plane", "forces"}
+    assert set(prob.g_layout.names) - set(c.g_layout.names) == {
+        "tangent", "plane", "balance", "force_budget"}  # fmt: skip
+    assert "pad" in c.g_layout.names  # the pads hold in the closing stage too
+    assert prob.formulation(planes=False) is c and prob.formulation(planes=True) is prob.whole
