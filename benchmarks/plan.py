@@ -3,7 +3,9 @@
     python benchmarks/plan.py [--grasps 10 100] [--modes hold touch] [--out docs/benchmarks_plan.md]
 
 For each mode (``hold``: the plan's default, force closure by construction; ``touch``: the
-constrained grasp, non-interpenetration at the final node) and each K, the tripod plan
+constrained grasp, non-interpenetration at the final node; either with ``-compiled``: the
+NLPs' derivatives as compiled C, ``--compile``, after one plan of K = 1 that compiles
+them into this run's own cache, timed on its own) and each K, the tripod plan
 (scenarios/tripod.toml, Santello's 15 synergies, N = 1, seed 0) is run from scratch
 (``force=True``) with ``jobs = 1`` and ``jobs = 2`` (the process pool: each worker builds
 its NLP once), each in a fresh process, end to end: wall and CPU time include that
@@ -79,7 +81,9 @@ def plan_in_process(queue, sc, k: int, jobs: int, grasp: str, folder: str) -> No
     """The plan, in the process :func:`run_case` starts: (summary, rows) into ``queue``."""
     from pingrasp.study.plan import plan
 
-    gs = plan(sc, k, seed=0, out=Path(folder), jobs=jobs, grasp=grasp, gallery=0, force=True)
+    mode, _, variant = grasp.partition("-")
+    gs = plan(sc, k, seed=0, out=Path(folder), jobs=jobs, grasp=mode, gallery=0, force=True,
+              compile=variant == "compiled")  # fmt: skip
     queue.put((gs.summary(), gs.rows))
 
 
@@ -121,8 +125,14 @@ def main(argv=None) -> int:
 
     csv = args.synergy_file or os.environ.get("PINGRASP_SYNERGIES") or DEFAULT_CSV
     sc = Scenario.load("tripod").replace(synergy_file=str(csv))
-    results = []
+    results, compile_wall = [], None
     with tempfile.TemporaryDirectory() as tmp:
+        if any(m.endswith("-compiled") for m in args.modes):
+            # a cache of compiled code of this run's own: the first plan compiles (timed
+            # on its own), every case after it loads the libraries
+            os.environ["PINGRASP_CACHE"] = str(Path(tmp) / "cache")
+            compile_wall = run_case(sc, 1, 1, "hold-compiled", Path(tmp) / "compile")["wall"]
+            print(f"compiling the hold NLPs (a plan of K = 1): {compile_wall:.1f} s", flush=True)
         for mode in args.modes:
             for k in args.grasps:
                 one = run_case(sc, k, 1, mode, Path(tmp) / f"{mode}{k}_1")
@@ -141,6 +151,10 @@ def main(argv=None) -> int:
         "The tripod plan (Santello's 15 synergies, N = 1, seed 0), from scratch, end to end "
         "(workers' start and NLP builds included).", "", table(results), "",
     ])  # fmt: skip
+    if compile_wall is not None:
+        text += (f"\nMode `-compiled`: `plan(..., compile=True)` (the NLPs' derivatives as "
+                 f"compiled C, pingrasp.nlp.compiled), loaded from a cache that a plan of K = 1 "
+                 f"filled first; that plan, compiling, took {compile_wall:.1f} s.\n")  # fmt: skip
     if args.out:
         args.out.write_text(text)
         print(f"wrote {args.out}")

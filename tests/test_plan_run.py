@@ -108,3 +108,22 @@ def test_a_dataset_of_scenarios_gets_a_folder_each(tmp_path, with_santello):
     for s in sets:
         assert [r["id"] for r in read_index(s.folder)] == [f"{s.name}-00000", f"{s.name}-00001"]
         assert s.folder == tmp_path / "data" / s.name
+
+
+def test_a_compiled_plan_resumes_the_uncompiled_one(tmp_path, with_santello, monkeypatch):
+    """plan(compile=True) builds its NLPs with SolverOptions.compile (here the compiler is
+    replaced by the VM's own functions: tests/test_compiled.py compiles for real) and
+    shares the settings hashes of the plan without it: nothing is solved again."""
+    from pingrasp.nlp import problem
+
+    calls = []
+    monkeypatch.setattr(problem, "compiled_derivatives", lambda f: calls.append(f) or f)
+    first = plan("tripod", 2, out=tmp_path / "p", gallery=0)
+    assert not calls
+    again = plan("tripod", 2, out=tmp_path / "p", gallery=0, compile=True)
+    assert again.summary()["solved"] == 0 and not calls  # resumed: no NLP built
+    fresh = plan("tripod", 2, out=tmp_path / "q", gallery=0, compile=True)
+    assert calls  # the NLPs of a compiled plan ask for compiled derivatives
+    key = ("id", "converged", "J1_m2", "iterations", "contact_points_m")
+    assert [[r[k] for k in key] for r in read_index(fresh.folder)] == [
+        [r[k] for k in key] for r in read_index(first.folder)]  # fmt: skip

@@ -447,6 +447,10 @@ def add_plan(sub) -> None:
                    help="the mode (default: the scenario's [plan] grasp, else hold)")  # fmt: skip
     p.add_argument("--nodes", type=count, default=None, metavar="N",
                    help="time nodes (default: the scenario's [plan] nodes, else 1)")  # fmt: skip
+    p.add_argument("--compile", action="store_true",
+                   help="evaluate the NLPs' derivatives as compiled C (needs gcc): the same "
+                        "grasps, faster; the first run on a machine compiles for tens of "
+                        "seconds, later runs load the cached code")  # fmt: skip
     p.set_defaults(func=plan.run)
 
 

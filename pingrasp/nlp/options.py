@@ -128,7 +128,9 @@ class SolverOptions:
     regularisation, set by J2, damps the closing steps; 0.06 m is a finger's
     lever arm between a joint and its contact (docs/benchmarks.md,
     "Optimisations", measures it); for a hand of another size, scale it with
-    the hand.
+    the hand.  ``compile``: IPOPT evaluates the NLP's derivatives as compiled C, the
+    same numbers faster, after a compile of tens of seconds the first time a machine
+    builds an NLP (:mod:`pingrasp.nlp.compiled`; needs a C compiler).
     """
 
     tol: float = 1e-10
@@ -148,6 +150,7 @@ class SolverOptions:
     warm_mu_init: float = 1e-9
     warm_central: bool = True
     closure_length: float = 0.06
+    compile: bool = False
     extra: dict = field(default_factory=dict)
 
     def ipopt(self, planes: bool = False, warm: bool = False) -> dict:

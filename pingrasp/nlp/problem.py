@@ -51,6 +51,7 @@ from .blocks.limits import configuration_bounds, increment_bounds, joint_q_indic
 from .blocks.planes import SeparatingPlanes, SeparationConstraints, TangentPlanes
 from .blocks.region import CORE_FRACTION, ContactRegion
 from .blocks.tangency import Tangency
+from .compiled import compiled_derivatives
 from .layout import Layout
 from .options import HoldOptions, ReachBounds, SolverOptions
 from .threads import limit_solver_threads
@@ -356,14 +357,23 @@ class GraspProblem:
         return opts
 
     def _nlpsol(self, form: Formulation, planes: bool, warm: bool, derivatives: dict):
-        solver = ipopt_solver("grasp", form.nlp, self.ipopt_options(planes, warm), derivatives)
+        """An IPOPT instance of ``form``; the first one's derivative functions go into
+        ``derivatives`` for the others (compiled first with ``SolverOptions.compile``,
+        and the first instance made again with them: :mod:`pingrasp.nlp.compiled`)."""
+        opts = self.ipopt_options(planes, warm)
+        solver = ipopt_solver("grasp", form.nlp, opts, derivatives)
         if not derivatives:
+            made = {}
             for key, name in (("grad_f", "nlp_grad_f"), ("jac_g", "nlp_jac_g"),
                               ("hess_lag", "nlp_hess_l")):  # fmt: skip
                 try:
-                    derivatives[key] = solver.get_function(name)
+                    made[key] = solver.get_function(name)
                 except RuntimeError:  # not made, e.g. no Hessian with limited-memory
                     pass
+            if self.options.compile:
+                derivatives.update(compiled_derivatives(made))
+                return ipopt_solver("grasp", form.nlp, opts, derivatives)
+            derivatives.update(made)
         return solver
 
     # -- public views of the structure -----------------------------------------------------

@@ -22,7 +22,7 @@ that were running.  One plan per folder at a time: the sweep's lock
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -119,7 +119,7 @@ def plan(scenario, grasps: int, seed: int = 0, out: str | Path = "plan", **optio
 def plan_many(scenarios, grasps: int, seed: int = 0, out: str | Path = "plan", *,
               jobs: int = 1, simulate: bool | None = None, gallery: int = DEFAULT_GALLERY,
               tolerances: Tolerances | None = None, progress: bool = False,
-              force: bool = False, scheduler: str | None = None,
+              force: bool = False, scheduler: str | None = None, compile: bool = False,
               **plan_keys) -> list[GraspSet]:  # fmt: skip
     """A plan of K attempts per scenario (module docstring).
 
@@ -128,13 +128,18 @@ def plan_many(scenarios, grasps: int, seed: int = 0, out: str | Path = "plan", *
     MuJoCo check (a kept grasp must then hold in it); ``gallery``: how many grasps
     the gallery shows (0: none); ``force``: solve every attempt again; ``scheduler``:
     a Dask scheduler's address whose workers solve (else ``$PINGRASP_SCHEDULER``, else
-    ``jobs`` local processes).
+    ``jobs`` local processes); ``compile``: the NLPs' derivatives as compiled code
+    (``SolverOptions.compile``: the same grasps, the same index and hashes, faster
+    after a first compile).
     """
     k = whole_number(grasps, "grasps (the number of attempts K)")
     seed = whole_number(seed, "seed", least=0)
     jobs = whole_number(jobs, "jobs")
     scheduler = scheduler_address(scheduler)  # a malformed address fails before any attempt
     loaded = [load_plan(s, simulate=simulate, **plan_keys) for s in scenarios]
+    if compile:
+        loaded = [(sc.replace(solver=replace(sc.solver, compile=True)), st)
+                  for sc, st in loaded]  # fmt: skip
     if not loaded:
         raise PingraspError("no scenario to plan")
     for sc, _ in loaded:
