@@ -98,12 +98,15 @@ def open_engine(
 def worker_environ() -> dict[str, str]:
     """The BLAS threads of this process, for the workers of a local Dask cluster.
 
-    Dask's nanny sets :data:`THREAD_VARIABLES` to 1 in its workers by default; the
-    number of BLAS threads changes the last digits of some IPOPT solves (its summation
-    order; measured: a tripod row with planes, J1 2.946150e-22 m^2 here and 2.946163e-22
-    with one thread, the same iterations).  The workers get this process's values (when
-    unset: the CPU count, OpenBLAS's own default), so that their rows equal this
-    process's and the pool's workers' (which inherit its environment).
+    Dask's nanny sets :data:`THREAD_VARIABLES` to 1 in its workers by default.  The
+    number of BLAS threads changed the last digits of some IPOPT solves (its summation
+    order; measured: a tripod row with planes, J1 2.946150e-22 m^2 with two threads and
+    2.946163e-22 with one) until IPOPT's own BLAS was set to one thread in every process
+    (:mod:`pingrasp.nlp.threads`, 2026-12-22), whatever these variables say.  They still
+    set the threads of NumPy's and SciPy's BLAS (the starts' least squares, the grasp
+    analysis); the workers get this process's values (when unset: the CPU count,
+    OpenBLAS's own default), so that every process of a run, Dask's workers and the
+    pool's (which inherit this environment), computes with the same settings.
     """
     try:
         cpus = len(os.sched_getaffinity(0))
