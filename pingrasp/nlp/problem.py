@@ -52,7 +52,6 @@ from .blocks.planes import SeparatingPlanes, SeparationConstraints, TangentPlane
 from .blocks.region import CORE_FRACTION, ContactRegion
 from .blocks.tangency import Tangency
 from .compiled import compiled_derivatives
-from .layout import Layout
 from .options import HoldOptions, ReachBounds, SolverOptions
 from .threads import limit_solver_threads
 
@@ -100,53 +99,6 @@ class Solution:
     @property
     def lam_x(self) -> np.ndarray:
         return np.array(self.multipliers[1]).ravel()
-
-
-@dataclass(frozen=True, eq=False)
-class Formulation:
-    """One NLP a problem solves: its CasADi expressions (``nlp``: x, p, f, g), the bounds
-    as built and the layouts of x and g.
-
-    ``x_index``, ``g_index``: where its unknowns and rows lie in the problem's whole
-    NLP, for the closing NLP (:meth:`without`); None for the whole NLP itself.
-    """
-
-    nlp: dict
-    lbx: np.ndarray
-    ubx: np.ndarray
-    lbg: np.ndarray
-    ubg: np.ndarray
-    x_layout: Layout
-    g_layout: Layout
-    x_index: np.ndarray | None = None
-    g_index: np.ndarray | None = None
-
-    def without(self, opening: dict) -> Formulation | None:
-        """The NLP without the pieces at the layout positions ``opening["x"]`` and
-        ``opening["g"]`` (:attr:`Construction.opening`); None when there are none."""
-        if not opening["x"] and not opening["g"]:
-            return None
-        xl, xi = self.x_layout.subset(set(range(len(self.x_layout))) - opening["x"])
-        gl, gi = self.g_layout.subset(set(range(len(self.g_layout))) - opening["g"])
-        nlp = {**self.nlp, "x": self.nlp["x"][xi.tolist()], "g": self.nlp["g"][gi.tolist()]}
-        return Formulation(nlp, self.lbx[xi], self.ubx[xi], self.lbg[gi], self.ubg[gi],
-                           xl, gl, xi, gi)  # fmt: skip
-
-    def own(self, v, index) -> np.ndarray:
-        """The entries of a whole-NLP vector ``v`` that this NLP has (``index``: its
-        ``x_index`` or ``g_index``)."""
-        v = np.asarray(v, dtype=float).ravel()
-        return v if index is None else v[index]
-
-    def whole(self, v, index, base) -> np.ndarray:
-        """A whole-NLP vector: ``base`` (a vector of the whole NLP's size) with this
-        NLP's entries ``v`` written where ``index`` says."""
-        v = np.asarray(v, dtype=float).ravel()
-        if index is None:
-            return v
-        out = np.array(base, dtype=float).ravel()
-        out[index] = v
-        return out
 
 
 class _IpoptPool:
@@ -294,16 +246,10 @@ class GraspProblem:
         c = Construction(self.hand, self.kin, self.object_type, self.nodes,
                          P[:n_obj], P[n_obj : n_obj + nq], weights)  # fmt: skip
         xs, gs = c.assemble(self.blocks)
-        x, lbx, ubx, self.x_layout = xs
-        g, lbg, ubg, self.g_layout = gs
+        x, self._lbx, self._ubx, self.x_layout = xs
+        g, self._lbg, self._ubg, self.g_layout = gs
         f = sum(weights[name] * c.terms[name] for name in TERMS)
-        self.whole = Formulation({"x": x, "p": P, "f": f, "g": g}, lbx, ubx, lbg, ubg,
-                                 self.x_layout, self.g_layout)  # fmt: skip
-        #: the NLP of the stages without planes and forces: the whole one without the
-        #: blocks that are off there (Block.closing), whose fixed unknowns and relaxed
-        #: rows only made IPOPT's linear systems and CasADi's derivatives larger; the
-        #: same iterates.  None when no block is off there.
-        self.closing = self.whole.without(c.opening)
+        self._nlp = {"x": x, "p": P, "f": f, "g": g}
         self._outputs = tuple(c.outputs)
         self._evaluate = ca.Function(
             "evaluate", [x, P], [c.terms["J1"], c.terms["J2"], ca.horzcat(*c.points),
@@ -319,29 +265,20 @@ class GraspProblem:
                 "chain_jacobian", [qs, vs], [ca.jacobian(self.kin.integrate(qs, vs), qs)]
             )
 
-    def formulation(self, planes: bool) -> Formulation:
-        """The NLP a stage solves: the closing NLP without planes (where there is one),
-        else the whole NLP."""
-        return self.closing if not planes and self.closing is not None else self.whole
-
     def _make_solvers(self) -> None:
         """One pool of IPOPT instances per (planes on, warm start) this problem can meet.
 
-        The instances of one NLP differ in IPOPT options only and share the first's
-        derivative functions (generating them is most of a build); the warm ones serve
-        the N-node stage after a 1-node grasp, which a 1-node problem has not.
+        The instances differ in IPOPT options only and share the first's derivative
+        functions (generating them is most of a build); the warm ones serve the N-node
+        stage after a 1-node grasp, which a 1-node problem has not.
         """
         derivatives: dict = {}
         self._pools = {}
         warms = [False, True] if self.nodes > 1 and self.options.coarse_start else [False]
         for planes in [False, True] if self.separation is not None else [False]:
-            form = self.formulation(planes)
-            shared = derivatives.setdefault(id(form), {})
             for warm in warms:
                 self._pools[planes, warm] = _IpoptPool(
-                    lambda planes=planes, warm=warm, form=form, shared=shared: self._nlpsol(
-                        form, planes, warm, shared
-                    )
+                    lambda planes=planes, warm=warm: self._nlpsol(planes, warm, derivatives)
                 )
 
     def ipopt_options(self, planes: bool, warm: bool) -> dict:
@@ -356,12 +293,12 @@ class GraspProblem:
                 opts["acceptable_iter"] = self.hold.acceptable_iter
         return opts
 
-    def _nlpsol(self, form: Formulation, planes: bool, warm: bool, derivatives: dict):
-        """An IPOPT instance of ``form``; the first one's derivative functions go into
-        ``derivatives`` for the others (compiled first with ``SolverOptions.compile``,
-        and the first instance made again with them: :mod:`pingrasp.nlp.compiled`)."""
+    def _nlpsol(self, planes: bool, warm: bool, derivatives: dict) -> ca.Function:
+        """An IPOPT instance; the first one's derivative functions go into ``derivatives``
+        for the others (compiled first with ``SolverOptions.compile``, and the first
+        instance made again with them: :mod:`pingrasp.nlp.compiled`)."""
         opts = self.ipopt_options(planes, warm)
-        solver = ipopt_solver("grasp", form.nlp, opts, derivatives)
+        solver = ipopt_solver("grasp", self._nlp, opts, derivatives)
         if not derivatives:
             made = {}
             for key, name in (("grad_f", "nlp_grad_f"), ("jac_g", "nlp_jac_g"),
@@ -372,7 +309,7 @@ class GraspProblem:
                     pass
             if self.options.compile:
                 derivatives.update(compiled_derivatives(made))
-                return ipopt_solver("grasp", form.nlp, opts, derivatives)
+                return ipopt_solver("grasp", self._nlp, opts, derivatives)
             derivatives.update(made)
         return solver
 
@@ -393,7 +330,7 @@ class GraspProblem:
     @property
     def variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) bounds of x as built (before a solve fixes amplitudes or planes)."""
-        return self.whole.lbx.copy(), self.whole.ubx.copy()
+        return self._lbx.copy(), self._ubx.copy()
 
     @property
     def configuration_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -403,7 +340,7 @@ class GraspProblem:
     @property
     def symbolic(self) -> dict:
         """The NLP as CasADi expressions: ``x``, ``p``, ``f`` and ``g`` (a new dict)."""
-        return dict(self.whole.nlp)
+        return dict(self._nlp)
 
     def evaluate(self, x: np.ndarray, p: np.ndarray) -> dict:
         """J1 [m^2], J2 [-], contact points (k, 3) [m] and finger normals (k, 3) at x,
@@ -420,14 +357,11 @@ class GraspProblem:
             weights = [self.options.closure_length**-2, 1.0]
         return np.concatenate([obj.params(), q0, weights])
 
-    def solve_bounds(self, sel: Selection, x0: np.ndarray, form: Formulation | None = None):
-        """Variable and row :class:`Bounds` of one solve of the NLP ``form`` (by default
-        the whole one; ``x0`` of that NLP): each block's selection applied in turn (a
-        block the NLP has not finds none of its unknowns and rows in its layouts)."""
-        f = form or self.whole
-        bounds = Bounds(f.lbx.copy(), f.ubx.copy(), f.lbg.copy(), f.ubg.copy())
+    def solve_bounds(self, sel: Selection, x0: np.ndarray) -> Bounds:
+        """Variable and row bounds of one solve: each block's selection applied in turn."""
+        bounds = Bounds(self._lbx.copy(), self._ubx.copy(), self._lbg.copy(), self._ubg.copy())
         for block in self.blocks:
-            block.select(sel, bounds, f.x_layout, f.g_layout, x0)
+            block.select(sel, bounds, self.x_layout, self.g_layout, x0)
         return bounds
 
     def selection(self, n_z=None, objective=None, non_penetration=None) -> Selection:
@@ -507,10 +441,7 @@ class GraspProblem:
           start with the planes wanders (the planes of a reaching hand are far
           from those of the grasp) and failed on half of the paper's rows.  A
           hold problem's first stage is also without the forces, which the second
-          starts at :func:`~pingrasp.nlp.start.guess_forces`.  The first stage
-          solves the :attr:`closing` NLP: without the planes' and the forces'
-          unknowns and rows, which only switched off there still entered
-          IPOPT's linear systems and its least-squares start of the multipliers.
+          starts at :func:`~pingrasp.nlp.start.guess_forces`.
 
         The result's ``iterations`` and ``solve_time`` are the sums over the
         stages; ``info["stages"]`` has a summary of each earlier stage and
@@ -544,9 +475,9 @@ class GraspProblem:
                 lam = start.lift_multipliers(self, coarse, x0) if first is Planes.OFF else None
                 return self._run(obj, q0, x0, sel, "1 node", stages, stats, lam)
             # the 1-node grasp did not converge: a cold start (its time still counts)
+        x0 = self.initial_guess(obj, q0)
         # a cold start with the planes first closes the grasp without them (a hold
         # problem: without the forces too), then starts the planes from that grasp
-        x0 = start.cold_start(self, obj, q0, planes=sel.planes is Planes.OFF)
         if sel.planes is not Planes.OFF:
             pre = self._run(obj, q0, x0, Selection(sel.n_z, sel.objective, Planes.OFF, False),
                             "cold", ())  # fmt: skip
@@ -566,32 +497,21 @@ class GraspProblem:
         take them (the warm, central N-node stage); otherwise IPOPT makes its own.
         """
         p = self.parameters(obj, q0, sel.objective)
+        b = self.solve_bounds(sel, x0)
         # a start that already is a grasp (the spread 1-node one) needs no large
         # initial barrier parameter; "all" adds planes at nodes the 1-node grasp
         # knows nothing of, so it starts those like a cold start
         warm = how == "1 node" and sel.planes is not Planes.ALL
         planes = sel.planes is not Planes.OFF
-        form = self.formulation(planes)
-        xs = form.own(x0, form.x_index)
-        b = self.solve_bounds(sel, xs, form)
-        given = {}
-        if multipliers is not None:
-            given = {"lam_g0": form.own(multipliers[0], form.g_index),
-                     "lam_x0": form.own(multipliers[1], form.x_index)}  # fmt: skip
+        given = {} if multipliers is None else {"lam_g0": multipliers[0], "lam_x0": multipliers[1]}
         with self._pools[planes, warm].checkout() as solver:
             t0 = time.perf_counter()
-            sol = solver(x0=xs, p=p, lbx=b.lbx, ubx=b.ubx, lbg=b.lbg, ubg=b.ubg, **given)
+            sol = solver(x0=x0, p=p, lbx=b.lbx, ubx=b.ubx, lbg=b.lbg, ubg=b.ubg, **given)
             wall = time.perf_counter() - t0 + sum(st["solve_time_s"] for st in stages)
             ipopt_stats = solver.stats()
-        # the unknowns the closing NLP has not keep their start (fixed there); its
-        # multipliers are those of the whole NLP's rows and unknowns it has (0 elsewhere)
-        x = form.whole(sol["x"], form.x_index, x0)
+        x = np.array(sol["x"]).ravel()
         g = np.array(sol["g"]).ravel()
         violation = np.maximum(b.lbg - g, 0) + np.maximum(g - b.ubg, 0)
-        lam = (sol["lam_g"], sol["lam_x"])
-        if form.x_index is not None:
-            lam = (form.whole(lam[0], form.g_index, np.zeros(self.n_constraints)),
-                   form.whole(lam[1], form.x_index, np.zeros(self.n_variables)))  # fmt: skip
         info = {
             "bounds": asdict(self.bounds),
             "solver": self.ipopt_options(planes, warm),
@@ -600,7 +520,7 @@ class GraspProblem:
             "stages": list(stages),
         }
         result = self._result(obj, q0, x, p, sel, ipopt_stats, wall, violation, info)
-        return Solution(result, tuple(stats) + (ipopt_stats,), lam)
+        return Solution(result, tuple(stats) + (ipopt_stats,), (sol["lam_g"], sol["lam_x"]))
 
     def _result(self, obj, q0, x, p, sel, stats, wall, violation, info) -> GraspResult:
         """The GraspResult of a solution x (the verdict by J1_TOL, J2_TOL, CONSTRAINT_TOL)."""
@@ -638,7 +558,6 @@ class GraspProblem:
 
 __all__ = [
     "CORE_FRACTION",
-    "Formulation",
     "GraspProblem",
     "HoldOptions",
     "ReachBounds",
