@@ -29,7 +29,7 @@ from __future__ import annotations
 import threading
 import time
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -443,10 +443,13 @@ class GraspProblem:
           hold problem's first stage is also without the forces, which the second
           starts at :func:`~pingrasp.nlp.start.guess_forces`.
 
+        A solve whose last stage stops short of pingrasp's verdict is run once more
+        from where it stopped (:meth:`_restarted`).
+
         The result's ``iterations`` and ``solve_time`` are the sums over the
         stages; ``info["stages"]`` has a summary of each earlier stage and
         ``info["start"]`` says how the last one started ("1 node", "cold",
-        "given").
+        "given", "restart").
         """
         if not isinstance(obj, self.object_type):
             raise ScenarioError(
@@ -460,7 +463,39 @@ class GraspProblem:
                 raise ScenarioError(
                     f"x0 must have {self.n_variables} entries (this NLP's unknowns), got {x0.shape}"
                 )
-            return self._run(obj, q0, x0, sel, "given", ())
+            return self._restarted(obj, q0, sel, self._run(obj, q0, x0, sel, "given", ()))
+        return self._restarted(obj, q0, sel, self._started(obj, q0, sel))
+
+    def _restarted(self, obj, q0, sel: Selection, sol: Solution) -> Solution:
+        """``sol``, or, when it stops short of the verdict, one more IPOPT run from its end.
+
+        IPOPT may stop near a grasp it cannot finish (a failed restoration phase,
+        a step too small, its iteration limit): measured, the Dex3 cylinder grasp at
+        N = 1 ended at J1 = 4.6e-13 m^2, J2 = 5.3e-9 ("Restoration_Failed") and a run
+        from that point, with IPOPT's barrier and multipliers started afresh, closed
+        it in 28 iterations.  A converged solve is returned as it is, so every grasp
+        that converged before converges the same way.  When the run from the end does
+        not converge either, the first solve's result is returned, its iterations and
+        time with the restart's added and ``info["restart"]`` the restart's summary.
+        """
+        r = sol.result
+        if r.converged or not np.all(np.isfinite(r.x)):
+            return sol
+        prior = r.info["stages"]
+        own = dict(r.summary(), stage=f"before the restart (start: {r.info['start']})",
+                   iterations=r.iterations - sum(st["iterations"] for st in prior),
+                   solve_time_s=r.solve_time - sum(st["solve_time_s"] for st in prior))  # fmt: skip
+        again = self._run(obj, q0, r.x.copy(), sel, "restart", prior + [own], sol.stats)
+        if again.result.converged:
+            return again
+        extra = again.result.iterations - r.iterations
+        result = replace(r, iterations=r.iterations + extra,
+                         solve_time=again.result.solve_time,
+                         info={**r.info, "restart": again.result.summary()})  # fmt: skip
+        return Solution(result, again.stats, sol.multipliers)
+
+    def _started(self, obj, q0, sel: Selection) -> Solution:
+        """A solve without a given start, by the rule of :meth:`solution`."""
         stages, stats = [], []
         if self.coarse is not None:
             first = Planes.OFF if sel.planes is Planes.OFF else Planes.FINAL
