@@ -299,3 +299,29 @@ def test_ipopt_solvers_are_made_without_casadis_evaluation_warnings(monkeypatch)
     r = Solver().solve(sc)
     assert r.converged and made
     assert all(opts["show_eval_warnings"] is False for opts in made)
+
+
+@pytest.mark.parametrize("max_iter", [6, 2])
+def test_a_solve_that_stops_short_runs_once_more_from_where_it_stopped(max_iter):
+    """GraspProblem._restarted: IPOPT stopped by its iteration limit leaves a point short
+    of the verdict; one more run starts from it. Either it converges (the result says
+    "restart" and lists the stopped run as a stage) or the first result comes back with
+    the restart's summary and its iterations counted."""
+    from pingrasp.model.hand import Hand
+    from pingrasp.nlp.options import SolverOptions
+
+    hand = Hand("hand")
+    prob = GraspProblem(hand, Sphere, ["thumb", "index", "middle"], nodes=1,
+                        options=SolverOptions(max_iter=max_iter))  # fmt: skip
+    q0 = Scenario.load("tripod").initial_configuration(hand)
+    r = prob.solve(Sphere(radius=0.03), q0)
+    stages = r.info["stages"]
+    if r.info["start"] == "restart":
+        assert stages[-1]["stage"] == "before the restart (start: cold)"
+        assert not stages[-1]["converged"] and stages[-1]["iterations"] == max_iter
+        assert r.iterations <= 2 * max_iter
+    else:
+        assert not r.converged and r.info["restart"]["iterations"] == 2 * max_iter
+        assert r.iterations == 2 * max_iter  # both runs counted
+    unlimited = GraspProblem(hand, Sphere, ["thumb", "index", "middle"], nodes=1)
+    assert unlimited.solve(Sphere(radius=0.03), q0).info["start"] == "cold"  # no restart
