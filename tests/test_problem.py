@@ -301,27 +301,51 @@ def test_ipopt_solvers_are_made_without_casadis_evaluation_warnings(monkeypatch)
     assert all(opts["show_eval_warnings"] is False for opts in made)
 
 
-@pytest.mark.parametrize("max_iter", [6, 2])
-def test_a_solve_that_stops_short_runs_once_more_from_where_it_stopped(max_iter):
-    """GraspProblem._restarted: IPOPT stopped by its iteration limit leaves a point short
-    of the verdict; one more run starts from it. Either it converges (the result says
-    "restart" and lists the stopped run as a stage) or the first result comes back with
-    the restart's summary and its iterations counted."""
+def test_only_a_solve_near_the_verdict_is_restarted():
+    """near_verdict: within NEAR (1e3) times every threshold of the verdict."""
+    from types import SimpleNamespace
+
+    from pingrasp.nlp.problem import near_verdict
+
+    def r(J1, J2=0.0, objective="j1+j2", violation=0.0):
+        return SimpleNamespace(J1=J1, J2=J2, objective=objective, constraint_violation=violation)
+
+    assert near_verdict(r(4.6e-13, 5.3e-9))  # the Dex3 cylinder that stopped short
+    assert not near_verdict(r(2e-9)) and not near_verdict(r(1e-13, 2e-7))
+    assert near_verdict(r(1e-13, 2e-7, objective="j1"))  # J2 is not asked for under J1
+    assert not near_verdict(r(1e-13, violation=2e-5))
+
+
+def test_a_solve_that_stops_short_runs_once_more_from_where_it_stopped():
+    """GraspProblem._restarted on IPOPT stopped by its iteration limit: far from the verdict
+    (2 iterations) no restart; near it, one more run from where it stopped, which either
+    converges (the result says "restart" and lists the stopped run as a stage) or leaves
+    the first result with the restart's summary and both runs' iterations counted."""
     from pingrasp.model.hand import Hand
     from pingrasp.nlp.options import SolverOptions
 
     hand = Hand("hand")
-    prob = GraspProblem(hand, Sphere, ["thumb", "index", "middle"], nodes=1,
-                        options=SolverOptions(max_iter=max_iter))  # fmt: skip
     q0 = Scenario.load("tripod").initial_configuration(hand)
-    r = prob.solve(Sphere(radius=0.03), q0)
-    stages = r.info["stages"]
-    if r.info["start"] == "restart":
-        assert stages[-1]["stage"] == "before the restart (start: cold)"
-        assert not stages[-1]["converged"] and stages[-1]["iterations"] == max_iter
-        assert r.iterations <= 2 * max_iter
-    else:
-        assert not r.converged and r.info["restart"]["iterations"] == 2 * max_iter
-        assert r.iterations == 2 * max_iter  # both runs counted
-    unlimited = GraspProblem(hand, Sphere, ["thumb", "index", "middle"], nodes=1)
-    assert unlimited.solve(Sphere(radius=0.03), q0).info["start"] == "cold"  # no restart
+
+    def solve(max_iter):
+        prob = GraspProblem(hand, Sphere, ["thumb", "index", "middle"], nodes=1,
+                            options=SolverOptions(max_iter=max_iter))  # fmt: skip
+        return prob.solve(Sphere(radius=0.03), q0)
+
+    far = solve(2)
+    assert not far.converged and far.info["start"] == "cold" and "restart" not in far.info
+    restarted = []
+    for max_iter in range(3, 40):
+        r = solve(max_iter)
+        if r.info["start"] == "restart":
+            last = r.info["stages"][-1]
+            assert last["stage"] == "before the restart (start: cold)"
+            assert not last["converged"] and last["iterations"] == max_iter
+            assert max_iter < r.iterations <= 2 * max_iter
+            restarted.append(max_iter)
+        elif "restart" in r.info:
+            assert not r.converged and r.iterations == 2 * max_iter  # both runs counted
+            restarted.append(max_iter)
+        if r.converged and r.info["start"] == "cold":
+            break  # enough iterations: no restart needed from here on
+    assert restarted  # some limit stops IPOPT near the grasp

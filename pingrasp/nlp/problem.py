@@ -61,6 +61,14 @@ J2_TOL = 1e-10
 CONSTRAINT_TOL = 1e-8  # largest violation of any row (chain [rad, m], coordination, planes)
 #: the objective terms in the order of their weights in the parameter vector
 TERMS = ("J1", "J2")
+#: how far above the verdict's thresholds a solve that stopped short is restarted
+NEAR = 1e3
+
+
+def near_verdict(r: GraspResult) -> bool:
+    """Whether ``r`` stopped within :data:`NEAR` times every threshold of the verdict."""
+    j2_ok = r.objective != Objective.J1_J2.value or abs(r.J2) <= NEAR * J2_TOL
+    return r.J1 <= NEAR * J1_TOL and j2_ok and r.constraint_violation <= NEAR * CONSTRAINT_TOL
 
 
 def ipopt_solver(name: str, nlp: dict, ipopt: dict, casadi_options=None) -> ca.Function:
@@ -473,13 +481,16 @@ class GraspProblem:
         a step too small, its iteration limit): measured, the Dex3 cylinder grasp at
         N = 1 ended at J1 = 4.6e-13 m^2, J2 = 5.3e-9 ("Restoration_Failed") and a run
         from that point, with IPOPT's barrier and multipliers started afresh, closed
-        it in 28 iterations.  A converged solve is returned as it is, so every grasp
-        that converged before converges the same way.  When the run from the end does
-        not converge either, the first solve's result is returned, its iterations and
-        time with the restart's added and ``info["restart"]`` the restart's summary.
+        it in 28 iterations.  Only a solve near the verdict is restarted
+        (:func:`near_verdict`: a restart from far away failed as the first run did, and
+        doubled the cost of a plan's failing attempts).  A converged solve is returned
+        as it is, so every grasp that converged before converges the same way.  When
+        the run from the end does not converge either, the first solve's result is
+        returned, its iterations and time with the restart's added and
+        ``info["restart"]`` the restart's summary.
         """
         r = sol.result
-        if r.converged or not np.all(np.isfinite(r.x)):
+        if r.converged or not np.all(np.isfinite(r.x)) or not near_verdict(r):
             return sol
         prior = r.info["stages"]
         own = dict(r.summary(), stage=f"before the restart (start: {r.info['start']})",
