@@ -103,9 +103,16 @@ def test_constrained_grasps_converge_without_penetration(solver, with_santello, 
     assert v["max_penetration"] <= 1e-4, v["penetrating_links"]
     assert v["max_contact_gap"] <= 1e-6
     assert r.info["non_penetration"] == "final"
-    # N = 10: the 1-node grasp (itself without, then with planes), then the N-node one from it
-    assert r.info["start"] == "1 node"
-    assert [st["stage"] for st in r.info["stages"]] == ["without planes", "1 node"]
+    # N = 10: the 1-node grasp (itself without, then with planes), then the N-node one from
+    # it; where the 1-node grasp does not close (prismatic n_z = 5 on some machines: the
+    # last digits of their math libraries differ), the rule's fallback, a cold N-node start
+    # (without, then with planes)
+    stages = [st["stage"] for st in r.info["stages"]]
+    if r.info["stages"][1]["converged"]:
+        assert r.info["start"] == "1 node" and stages == ["without planes", "1 node"]
+    else:
+        assert r.info["start"] == "cold"
+        assert stages == ["without planes", "1 node", "without planes"]
     assert r.iterations > sum(st["iterations"] for st in r.info["stages"])
     assert r.solve_time > sum(st["solve_time_s"] for st in r.info["stages"])
 
