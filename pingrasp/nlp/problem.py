@@ -451,8 +451,8 @@ class GraspProblem:
           hold problem's first stage is also without the forces, which the second
           starts at :func:`~pingrasp.nlp.start.guess_forces`.
 
-        A solve whose last stage stops short of pingrasp's verdict is run once more
-        from where it stopped (:meth:`_restarted`).
+        A solve whose last stage stops short of pingrasp's verdict, near it, is run
+        once more from where it stopped (:meth:`_restarted`).
 
         The result's ``iterations`` and ``solve_time`` are the sums over the
         stages; ``info["stages"]`` has a summary of each earlier stage and
@@ -499,8 +499,7 @@ class GraspProblem:
         again = self._run(obj, q0, r.x.copy(), sel, "restart", prior + [own], sol.stats)
         if again.result.converged:
             return again
-        extra = again.result.iterations - r.iterations
-        result = replace(r, iterations=r.iterations + extra,
+        result = replace(r, iterations=again.result.iterations,
                          solve_time=again.result.solve_time,
                          info={**r.info, "restart": again.result.summary()})  # fmt: skip
         return Solution(result, again.stats, sol.multipliers)
