@@ -1,6 +1,7 @@
 """pingrasp.nlp.compiled: an NLP's derivatives compiled to C give the same solve, are kept
 in the cache folder and loaded from there, and a missing compiler is one clear error."""
 
+import shutil
 from dataclasses import replace
 
 import numpy as np
@@ -13,7 +14,7 @@ from pingrasp.study.scenario import Scenario
 from pingrasp.study.solver import Solver
 
 pytestmark = pytest.mark.skipif(
-    not compiled.shutil.which("gcc") and not compiled.shutil.which("cc"),
+    not shutil.which("gcc") and not shutil.which("cc"),
     reason="no C compiler on this machine",
 )
 
