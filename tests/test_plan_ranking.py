@@ -53,3 +53,24 @@ def test_near_duplicates_collapse_onto_the_better_grasp():
     assert same_grasp(rows[0], rows[1], tol) and not same_grasp(rows[0], rows[3], tol)
     wide = rank_rows(rows, simulated=False, tol=Tolerances(contact_mm=10.0))
     assert sum(r["rank"] is not None for r in wide) == 3  # r0, r1, r2 one grasp now
+
+
+def test_the_duplicate_search_is_the_pairwise_rule():
+    """rank_rows compares a grasp with every distinct one at once; the result is that
+    of same_grasp applied to each in turn, on crowded random rows (many near pairs)."""
+    rng = np.random.default_rng(3)
+    tol = Tolerances()
+    rows = [_row(i, float(rng.uniform(0, 0.2)), points=rng.normal(0, 0.004, 3) + (0, 0, 0.03),
+                 wrist=rng.normal(0, 0.008, 3) + (0, 0, 0.1), rpy=rng.normal(0, 0.2, 3))
+            for i in range(300)]  # fmt: skip
+    rows.append(_row(300, 0.1, contact_points_m=[0.0, 0.0, 0.03]))  # one contact only
+    distinct, expected = [], {}
+    for r in sorted(rows, key=order_key):
+        first = next((d for d in distinct if same_grasp(r, d, tol)), None)
+        if first is None:
+            distinct.append(r)
+        expected[r["id"]] = (len(distinct) if first is None else None,
+                             None if first is None else first["id"])  # fmt: skip
+    got = {r["id"]: (r["rank"], r["duplicate_of"]) for r in rank_rows(rows, False, tol)}
+    assert got == expected
+    assert 20 < len(distinct) < 280  # both outcomes are common

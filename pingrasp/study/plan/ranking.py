@@ -76,16 +76,50 @@ def same_grasp(a: dict, b: dict, tol: Tolerances) -> bool:
     return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))) <= tol.wrist_deg
 
 
+class _Distinct:
+    """The distinct grasps found so far, as arrays: a new grasp is compared with all of
+    them at once (a loop of :func:`same_grasp` made ranking K = 1000 attempts cost
+    ~10 s, quadratic in K), by the same rule."""
+
+    def __init__(self) -> None:
+        self.rows: list[dict] = []
+        self._points: list[np.ndarray] = []
+        self._wrists: list[np.ndarray] = []
+        self._rotations: list[np.ndarray] = []
+
+    def first_same(self, row: dict, tol: Tolerances) -> dict | None:
+        """The first distinct grasp that ``row`` repeats (:func:`same_grasp`), or None."""
+        p = np.asarray(row["contact_points_m"], dtype=float).reshape(-1, 3)
+        w = np.asarray(row["wrist_pose"], dtype=float)
+        R = _rotation(w)
+        shaped = [i for i, q in enumerate(self._points) if q.shape == p.shape]
+        if shaped:
+            P = np.stack([self._points[i] for i in shaped])
+            W = np.stack([self._wrists[i][:3] for i in shaped])
+            Rs = np.stack([self._rotations[i] for i in shaped])
+            close = np.max(np.linalg.norm(P - p, axis=2), axis=1) <= tol.contact_mm * 1e-3
+            close &= np.linalg.norm(W - w[:3], axis=1) <= tol.wrist_mm * 1e-3
+            c = (np.einsum("nij,ik->njk", Rs, R).trace(axis1=1, axis2=2) - 1.0) / 2.0
+            close &= np.degrees(np.arccos(np.clip(c, -1.0, 1.0))) <= tol.wrist_deg
+            hits = np.flatnonzero(close)
+            if len(hits):
+                return self.rows[shaped[hits[0]]]
+        self.rows.append(row)
+        self._points.append(p)
+        self._wrists.append(w)
+        self._rotations.append(R)
+        return None
+
+
 def rank_rows(rows: list[dict], simulated: bool, tol: Tolerances | None = None) -> list[dict]:
     """``rows`` with ``kept``, ``rank`` and ``duplicate_of`` set (new dicts, same order)."""
     tol = Tolerances() if tol is None else tol
     out = [dict(r, kept=is_kept(r, simulated), rank=None, duplicate_of=None) for r in rows]
-    distinct: list[dict] = []
+    distinct = _Distinct()
     for r in sorted((r for r in out if r["kept"]), key=order_key):
-        first = next((d for d in distinct if same_grasp(r, d, tol)), None)
+        first = distinct.first_same(r, tol)
         if first is None:
-            distinct.append(r)
-            r["rank"] = len(distinct)
+            r["rank"] = len(distinct.rows)
         else:
             r["duplicate_of"] = first["id"]
     return out
