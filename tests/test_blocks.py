@@ -7,7 +7,7 @@ import pytest
 from pingrasp.model.objects import Sphere
 from pingrasp.nlp.blocks.base import Block, Construction
 from pingrasp.nlp.blocks.limits import configuration_bounds, increment_bounds
-from pingrasp.nlp.options import ReachBounds
+from pingrasp.nlp.options import ReachBounds, SolverOptions
 from pingrasp.nlp.problem import GraspProblem
 from pingrasp.study.scenario import Scenario
 
@@ -99,3 +99,69 @@ def test_adding_a_block_touches_no_other_block(hand):
     r, e = plain.solve(Sphere(radius=0.03), q0), extra.solve(Sphere(radius=0.03), q0)
     assert r.converged and e.converged
     np.testing.assert_allclose(e.x[: plain.n_variables], r.x, atol=1e-8)
+
+
+class LaterRow(ExtraRow):
+    """The same block, off in the stage that first closes the grasp."""
+
+    closing = False
+
+
+class WithLater(GraspProblem):
+    def default_blocks(self) -> tuple:
+        return super().default_blocks() + (LaterRow(),)
+
+
+def test_the_closing_nlp_is_the_whole_one_without_the_blocks_off_there(hand):
+    """Construction.opening and GraspProblem.closing: what a block with closing = False
+    adds is left out of the closing NLP, which is the rest in order, and a stage without
+    planes solves it with that block's unknown kept at its start."""
+    args = (hand, Sphere, ["thumb", "index", "middle"])
+    closing = SolverOptions(closing_nlp=True)
+    plain, later = (
+        GraspProblem(*args, nodes=1, options=closing),
+        WithLater(*args, nodes=1, options=closing),
+    )
+    assert plain.closing is None  # nothing is off in the paper's problem
+    c = later.closing
+    assert c.x_layout.names == plain.x_layout.names and c.g_layout.names == plain.g_layout.names
+    np.testing.assert_array_equal(c.x_index, np.arange(plain.n_variables))
+    assert c.nlp["x"].numel() == plain.n_variables == later.n_variables - 1
+    assert c.nlp["g"].numel() == plain.n_constraints == later.n_constraints - 1
+    q0 = Scenario.load("tripod").initial_configuration(hand)
+    x0 = later.initial_guess(Sphere(radius=0.03), q0)
+    x0[later.x_layout.slice("extra")] = 0.25
+    r = later.solution(Sphere(radius=0.03), q0, x0)
+    assert r.result.converged
+    assert r.result.x[later.x_layout.slice("extra")] == 0.25  # not in the NLP solved
+    assert r.lam_g.shape == (later.n_constraints,) and r.lam_x.shape == (later.n_variables,)
+    assert r.lam_g[later.g_layout.slice("extra")] == 0.0
+    assert WithLater(*args, nodes=1).closing is None  # only with SolverOptions.closing_nlp
+
+
+def test_a_closing_stage_that_fails_is_solved_again_on_the_whole_nlp(hand):
+    """GraspProblem._run's fallback: the closing run is recorded as a stage and the
+    grasp comes from the whole NLP, from the same start."""
+    args = (hand, Sphere, ["thumb", "index", "middle"])
+    later = WithLater(*args, nodes=1, options=SolverOptions(max_iter=3, closing_nlp=True))
+    q0 = Scenario.load("tripod").initial_configuration(hand)
+    r = later.solve(Sphere(radius=0.03), q0)
+    assert not r.converged
+    assert [st["stage"] for st in r.info["stages"]][-1] == "closing NLP (start: cold)"
+    assert r.iterations == 6  # 3 on the closing NLP, 3 on the whole one
+    assert r.info["stages"][-1]["iterations"] == 3
+
+
+def test_planes_and_forces_are_off_in_the_closing_nlp(with_santello):
+    from pingrasp.study.solver import Solver
+
+    sc = Scenario.load("tripod").replace(grasp="hold", nodes=1, non_penetration="final",
+                                         solver=SolverOptions(closing_nlp=True))  # fmt: skip
+    assert Solver().problem(sc.replace(solver=SolverOptions())).closing is None
+    prob = Solver().problem(sc)
+    c = prob.closing
+    assert set(prob.x_layout.names) - set(c.x_layout.names) == {"plane", "forces"}
+    assert set(prob.g_layout.names) - set(c.g_layout.names) == {
+        "tangent", "plane", "balance", "force_budget"}  # fmt: skip
+    assert "pad" in c.g_layout.names  # the pads hold in the closing stage too
+    assert prob.formulation(planes=False) is c and prob.formulation(planes=True) is prob.whole

@@ -45,3 +45,14 @@ def test_a_missing_or_ambiguous_block_is_a_key_error():
     with pytest.raises(KeyError, match="2 blocks 'w' at node"):
         lay.one("w", ...)
     assert lay.select("nothing") == [] and lay.indices("nothing").size == 0
+
+
+def test_a_subset_of_the_blocks_is_packed_in_order_and_says_where_it_came_from():
+    a = _assembly()
+    assert a.count == 6
+    _, _, _, lay = a.finish()
+    sub, index = lay.subset({5, 0, 3})  # w at node 1, q at node 2, the plane
+    assert [(b.name, b.node, b.start, b.size) for b in sub] == [
+        ("w", 1, 0, 3), ("q", 2, 3, 2), ("plane", 2, 5, 4)]  # fmt: skip
+    assert sub.size == 9 and sub.one("plane", 2).tag == "palm"
+    np.testing.assert_array_equal(index, [0, 1, 2, 8, 9, 14, 15, 16, 17])

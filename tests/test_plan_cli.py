@@ -31,6 +31,23 @@ def test_a_plan_prints_its_summary(tmp_path, with_santello, capsys):
     assert f"index: {tmp_path / 'index.csv'}" in out
 
 
+def test_the_closing_nlp_flag_reaches_the_plan(tmp_path, with_santello, monkeypatch):
+    """--closing-nlp and --compile are plan_many's closing_nlp and compile."""
+    import pingrasp.study.plan as plan_package
+
+    seen = {}
+
+    def fake(files, grasps, seed, out, **kw):
+        seen.update(kw)
+        return []
+
+    monkeypatch.setattr(plan_package, "plan_many", fake)
+    assert main(["plan", "tripod", "--grasps", "2", "--out", str(tmp_path), "--closing-nlp"]) == 0
+    assert seen["closing_nlp"] is True and seen["compile"] is False
+    assert main(["plan", "tripod", "--grasps", "2", "--out", str(tmp_path), "--compile"]) == 0
+    assert seen["closing_nlp"] is False and seen["compile"] is True
+
+
 @pytest.mark.parametrize(
     "args, message",
     [

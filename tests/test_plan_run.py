@@ -127,3 +127,18 @@ def test_a_compiled_plan_resumes_the_uncompiled_one(tmp_path, with_santello, mon
     key = ("id", "converged", "J1_m2", "iterations", "contact_points_m")
     assert [[r[k] for k in key] for r in read_index(fresh.folder)] == [
         [r[k] for k in key] for r in read_index(first.folder)]  # fmt: skip
+
+
+def test_a_closing_nlp_plan_is_another_plan(tmp_path, with_santello):
+    """plan(closing_nlp=True) (SolverOptions.closing_nlp) follows another IPOPT path: its
+    attempts carry another settings hash, so it solves the attempts of a plan without it
+    again instead of resuming them, and its grasps are still checked grasps."""
+    old = read_index(plan("tripod", 2, out=tmp_path / "p", gallery=0).folder)
+    again = plan("tripod", 2, out=tmp_path / "p", gallery=0, closing_nlp=True)
+    assert again.summary()["solved"] == 2
+    new = read_index(again.folder)
+    assert {r["settings_hash"] for r in old}.isdisjoint(r["settings_hash"] for r in new)
+    assert all(r["converged"] is True for r in new)
+    grasp = again.best(1)[0]
+    assert grasp.info["hold_check"]["force_closure"]
+    assert any(st["stage"] == "without planes" for st in grasp.info["stages"])

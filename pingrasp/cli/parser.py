@@ -451,6 +451,10 @@ def add_plan(sub) -> None:
                    help="evaluate the NLPs' derivatives as compiled C (needs gcc): the same "
                         "grasps, faster; the first run on a machine compiles for tens of "
                         "seconds, later runs load the cached code")  # fmt: skip
+    p.add_argument("--closing-nlp", action="store_true",
+                   help="solve each grasp's first stage on the NLP without planes and forces "
+                        "([solver] closing_nlp): faster on the sphere, slower on the capsule, "
+                        "other grasps (docs/formulation.md, 'The closing NLP')")  # fmt: skip
     p.set_defaults(func=plan.run)
 
 

@@ -48,7 +48,7 @@ def run(args) -> int:
     sets = mod.plan_many(
         files, args.grasps, args.seed, out, jobs=args.jobs, simulate=args.simulate or None,
         gallery=args.gallery, progress=True, grasp=args.grasp, nodes=args.nodes,
-        scheduler=args.scheduler, compile=args.compile,
+        scheduler=args.scheduler, compile=args.compile, closing_nlp=args.closing_nlp,
     )  # fmt: skip
     for gs in sets:
         print(summary_line(gs.summary()))

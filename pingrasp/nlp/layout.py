@@ -95,6 +95,16 @@ class Layout:
         """Where the entries added after the nodes begin (the stages' come first)."""
         return max((b.start + b.size for b in self.blocks if b.stage), default=0)
 
+    def subset(self, keep) -> tuple[Layout, np.ndarray]:
+        """The layout of a vector that has only the blocks at positions ``keep`` (in
+        order, packed), and where their entries lie in this one."""
+        blocks, start = [], 0
+        for b in (self.blocks[k] for k in sorted(keep)):
+            blocks.append(Block(b.name, start, b.size, b.node, b.tag, b.stage))
+            start += b.size
+        index = np.concatenate([self.blocks[k].indices for k in sorted(keep)] or [np.zeros(0, int)])
+        return Layout(tuple(blocks), start), index.astype(int)
+
     def indices(self, name: str, node=..., tag=...) -> np.ndarray:
         """The entries of every block called ``name`` (of ``node``, ``tag``), concatenated."""
         found = self.select(name, node, tag)
@@ -117,6 +127,11 @@ class Assembly:
         self.size = 0
         #: whether the blocks being added are a node's stage (see :attr:`Block.stage`)
         self.in_stage = False
+
+    @property
+    def count(self) -> int:
+        """How many pieces were appended so far."""
+        return len(self._blocks)
 
     def add(self, name: str, expr, lower, upper, node: int | None = None, tag=None) -> Block:
         """Append ``expr`` with bounds lower <= expr <= upper under ``name``."""

@@ -131,6 +131,11 @@ class SolverOptions:
     the hand.  ``compile``: IPOPT evaluates the NLP's derivatives as compiled C, the
     same numbers faster, after a compile of tens of seconds the first time a machine
     builds an NLP (:mod:`pingrasp.nlp.compiled`; needs a C compiler).
+    ``closing_nlp``: a stage without planes (the first stage of a cold start with
+    non-interpenetration, and of a hold grasp) solves an NLP without the planes' and
+    the forces' unknowns and rows instead of the whole one with them switched off:
+    faster, on another IPOPT path (other grasps; docs/formulation.md, "The closing
+    NLP", measures both).
     """
 
     tol: float = 1e-10
@@ -151,6 +156,7 @@ class SolverOptions:
     warm_central: bool = True
     closure_length: float = 0.06
     compile: bool = False
+    closing_nlp: bool = False
     extra: dict = field(default_factory=dict)
 
     def ipopt(self, planes: bool = False, warm: bool = False) -> dict:

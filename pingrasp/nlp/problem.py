@@ -52,6 +52,7 @@ from .blocks.planes import SeparatingPlanes, SeparationConstraints, TangentPlane
 from .blocks.region import CORE_FRACTION, ContactRegion
 from .blocks.tangency import Tangency
 from .compiled import compiled_derivatives
+from .layout import Layout
 from .options import HoldOptions, ReachBounds, SolverOptions
 from .threads import limit_solver_threads
 
@@ -109,16 +110,72 @@ class Solution:
         return np.array(self.multipliers[1]).ravel()
 
 
+@dataclass(frozen=True, eq=False)
+class Formulation:
+    """One NLP a problem solves: its CasADi expressions (``nlp``: x, p, f, g), the bounds
+    as built and the layouts of x and g.
+
+    ``x_index``, ``g_index``: where its unknowns and rows lie in the problem's whole
+    NLP, for the closing NLP (:meth:`without`); None for the whole NLP itself.
+    """
+
+    nlp: dict
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    x_layout: Layout
+    g_layout: Layout
+    x_index: np.ndarray | None = None
+    g_index: np.ndarray | None = None
+
+    def without(self, opening: dict) -> Formulation | None:
+        """The NLP without the pieces at the layout positions ``opening["x"]`` and
+        ``opening["g"]`` (:attr:`Construction.opening`); None when there are none."""
+        if not opening["x"] and not opening["g"]:
+            return None
+        xl, xi = self.x_layout.subset(set(range(len(self.x_layout))) - opening["x"])
+        gl, gi = self.g_layout.subset(set(range(len(self.g_layout))) - opening["g"])
+        nlp = {**self.nlp, "x": self.nlp["x"][xi.tolist()], "g": self.nlp["g"][gi.tolist()]}
+        return Formulation(nlp, self.lbx[xi], self.ubx[xi], self.lbg[gi], self.ubg[gi],
+                           xl, gl, xi, gi)  # fmt: skip
+
+    def own(self, v, index) -> np.ndarray:
+        """The entries of a whole-NLP vector ``v`` that this NLP has (``index``: its
+        ``x_index`` or ``g_index``)."""
+        v = np.asarray(v, dtype=float).ravel()
+        return v if index is None else v[index]
+
+    def whole(self, v, index, base) -> np.ndarray:
+        """A whole-NLP vector: ``base`` (a vector of the whole NLP's size) with this
+        NLP's entries ``v`` written where ``index`` says."""
+        v = np.asarray(v, dtype=float).ravel()
+        if index is None:
+            return v
+        out = np.array(base, dtype=float).ravel()
+        out[index] = v
+        return out
+
+
+def own_stage(result: GraspResult, prior, stage: str) -> dict:
+    """The summary of ``result``'s last IPOPT run as a stage named ``stage``: its
+    iterations and time without those of the stages ``prior`` it includes."""
+    iterations = result.iterations - sum(st["iterations"] for st in prior)
+    seconds = result.solve_time - sum(st["solve_time_s"] for st in prior)
+    return dict(result.summary(), stage=stage, iterations=iterations, solve_time_s=seconds)
+
+
 class _IpoptPool:
     """The IPOPT instances of one NLP and one option set: a solve checks one out.
 
     An IPOPT instance must not run two solves at once; the pool makes another
-    (sharing the first's derivative functions) when every instance is busy.
+    (sharing the first's derivative functions) when every instance is busy.  A
+    ``lazy`` pool makes its first instance at its first checkout.
     """
 
-    def __init__(self, make):
+    def __init__(self, make, lazy: bool = False):
         self._make = make
-        self._free = [make()]
+        self._free = [] if lazy else [make()]
         self._lock = threading.Lock()
 
     @contextmanager
@@ -254,10 +311,17 @@ class GraspProblem:
         c = Construction(self.hand, self.kin, self.object_type, self.nodes,
                          P[:n_obj], P[n_obj : n_obj + nq], weights)  # fmt: skip
         xs, gs = c.assemble(self.blocks)
-        x, self._lbx, self._ubx, self.x_layout = xs
-        g, self._lbg, self._ubg, self.g_layout = gs
+        x, lbx, ubx, self.x_layout = xs
+        g, lbg, ubg, self.g_layout = gs
         f = sum(weights[name] * c.terms[name] for name in TERMS)
-        self._nlp = {"x": x, "p": P, "f": f, "g": g}
+        self.whole = Formulation({"x": x, "p": P, "f": f, "g": g}, lbx, ubx, lbg, ubg,
+                                 self.x_layout, self.g_layout)  # fmt: skip
+        #: the NLP of the stages without planes and forces (:meth:`solves_closing`):
+        #: the whole one without the blocks that are off there (Block.closing), whose
+        #: fixed unknowns and relaxed rows made IPOPT's linear systems and CasADi's
+        #: derivatives larger.  None when no block is off there or the problem solves
+        #: those stages on the whole NLP.
+        self.closing = self.whole.without(c.opening) if self.solves_closing() else None
         self._outputs = tuple(c.outputs)
         self._evaluate = ca.Function(
             "evaluate", [x, P], [c.terms["J1"], c.terms["J2"], ca.horzcat(*c.points),
@@ -273,21 +337,37 @@ class GraspProblem:
                 "chain_jacobian", [qs, vs], [ca.jacobian(self.kin.integrate(qs, vs), qs)]
             )
 
+    def solves_closing(self) -> bool:
+        """Whether the stages without planes solve the :attr:`closing` NLP
+        (``SolverOptions.closing_nlp``)."""
+        return self.options.closing_nlp
+
+    def formulation(self, planes: bool) -> Formulation:
+        """The NLP a stage solves: the closing NLP without planes (where there is one),
+        else the whole NLP."""
+        return self.closing if not planes and self.closing is not None else self.whole
+
     def _make_solvers(self) -> None:
         """One pool of IPOPT instances per (planes on, warm start) this problem can meet.
 
-        The instances differ in IPOPT options only and share the first's derivative
-        functions (generating them is most of a build); the warm ones serve the N-node
-        stage after a 1-node grasp, which a 1-node problem has not.
+        The instances of one NLP differ in IPOPT options only and share the first's
+        derivative functions (generating them is most of a build); the warm ones serve
+        the N-node stage after a 1-node grasp, which a 1-node problem has not.
         """
         derivatives: dict = {}
         self._pools = {}
+
+        def pool(form, planes, warm, lazy=False):
+            shared = derivatives.setdefault(id(form), {})
+            return _IpoptPool(lambda: self._nlpsol(form, planes, warm, shared), lazy=lazy)
+
         warms = [False, True] if self.nodes > 1 and self.options.coarse_start else [False]
         for planes in [False, True] if self.separation is not None else [False]:
             for warm in warms:
-                self._pools[planes, warm] = _IpoptPool(
-                    lambda planes=planes, warm=warm: self._nlpsol(planes, warm, derivatives)
-                )
+                self._pools[planes, warm] = pool(self.formulation(planes), planes, warm)
+        if self.closing is not None:  # the fallback of a closing stage (made when needed)
+            for warm in warms:
+                self._pools["whole", warm] = pool(self.whole, False, warm, lazy=True)
 
     def ipopt_options(self, planes: bool, warm: bool) -> dict:
         """IPOPT's options of a stage (:meth:`SolverOptions.ipopt`); a hold problem's
@@ -301,12 +381,13 @@ class GraspProblem:
                 opts["acceptable_iter"] = self.hold.acceptable_iter
         return opts
 
-    def _nlpsol(self, planes: bool, warm: bool, derivatives: dict) -> ca.Function:
-        """An IPOPT instance; the first one's derivative functions go into ``derivatives``
-        for the others (compiled first with ``SolverOptions.compile``, and the first
-        instance made again with them: :mod:`pingrasp.nlp.compiled`)."""
+    def _nlpsol(self, form: Formulation, planes: bool, warm: bool, derivatives: dict):
+        """An IPOPT instance of ``form``'s NLP; the first one's derivative functions go
+        into ``derivatives`` for the others (compiled first with
+        ``SolverOptions.compile``, and the first instance made again with them:
+        :mod:`pingrasp.nlp.compiled`)."""
         opts = self.ipopt_options(planes, warm)
-        solver = ipopt_solver("grasp", self._nlp, opts, derivatives)
+        solver = ipopt_solver("grasp", form.nlp, opts, derivatives)
         if not derivatives:
             made = {}
             for key, name in (("grad_f", "nlp_grad_f"), ("jac_g", "nlp_jac_g"),
@@ -317,7 +398,7 @@ class GraspProblem:
                     pass
             if self.options.compile:
                 derivatives.update(compiled_derivatives(made))
-                return ipopt_solver("grasp", self._nlp, opts, derivatives)
+                return ipopt_solver("grasp", form.nlp, opts, derivatives)
             derivatives.update(made)
         return solver
 
@@ -338,7 +419,7 @@ class GraspProblem:
     @property
     def variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) bounds of x as built (before a solve fixes amplitudes or planes)."""
-        return self._lbx.copy(), self._ubx.copy()
+        return self.whole.lbx.copy(), self.whole.ubx.copy()
 
     @property
     def configuration_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -348,7 +429,7 @@ class GraspProblem:
     @property
     def symbolic(self) -> dict:
         """The NLP as CasADi expressions: ``x``, ``p``, ``f`` and ``g`` (a new dict)."""
-        return dict(self._nlp)
+        return dict(self.whole.nlp)
 
     def evaluate(self, x: np.ndarray, p: np.ndarray) -> dict:
         """J1 [m^2], J2 [-], contact points (k, 3) [m] and finger normals (k, 3) at x,
@@ -365,11 +446,14 @@ class GraspProblem:
             weights = [self.options.closure_length**-2, 1.0]
         return np.concatenate([obj.params(), q0, weights])
 
-    def solve_bounds(self, sel: Selection, x0: np.ndarray) -> Bounds:
-        """Variable and row bounds of one solve: each block's selection applied in turn."""
-        bounds = Bounds(self._lbx.copy(), self._ubx.copy(), self._lbg.copy(), self._ubg.copy())
+    def solve_bounds(self, sel: Selection, x0: np.ndarray, form: Formulation | None = None):
+        """Variable and row :class:`Bounds` of one solve of the NLP ``form`` (by default
+        the whole one; ``x0`` of that NLP): each block's selection applied in turn (a
+        block the NLP has not finds none of its unknowns and rows in its layouts)."""
+        f = form or self.whole
+        bounds = Bounds(f.lbx.copy(), f.ubx.copy(), f.lbg.copy(), f.ubg.copy())
         for block in self.blocks:
-            block.select(sel, bounds, self.x_layout, self.g_layout, x0)
+            block.select(sel, bounds, f.x_layout, f.g_layout, x0)
         return bounds
 
     def selection(self, n_z=None, objective=None, non_penetration=None) -> Selection:
@@ -449,7 +533,11 @@ class GraspProblem:
           start with the planes wanders (the planes of a reaching hand are far
           from those of the grasp) and failed on half of the paper's rows.  A
           hold problem's first stage is also without the forces, which the second
-          starts at :func:`~pingrasp.nlp.start.guess_forces`.
+          starts at :func:`~pingrasp.nlp.start.guess_forces`.  With
+          ``SolverOptions.closing_nlp`` a stage without planes solves the
+          :attr:`closing` NLP: without the planes' and the forces' unknowns and
+          rows, which only switched off there still enter IPOPT's linear systems
+          and its least-squares start of the multipliers (:meth:`_run`).
 
         A solve whose last stage stops short of pingrasp's verdict, near it, is run
         once more from where it stopped (:meth:`_restarted`).
@@ -493,9 +581,7 @@ class GraspProblem:
         if r.converged or not np.all(np.isfinite(r.x)) or not near_verdict(r):
             return sol
         prior = r.info["stages"]
-        own = dict(r.summary(), stage=f"before the restart (start: {r.info['start']})",
-                   iterations=r.iterations - sum(st["iterations"] for st in prior),
-                   solve_time_s=r.solve_time - sum(st["solve_time_s"] for st in prior))  # fmt: skip
+        own = own_stage(r, prior, f"before the restart (start: {r.info['start']})")
         again = self._run(obj, q0, r.x.copy(), sel, "restart", prior + [own], sol.stats)
         if again.result.converged:
             return again
@@ -520,9 +606,9 @@ class GraspProblem:
                 lam = start.lift_multipliers(self, coarse, x0) if first is Planes.OFF else None
                 return self._run(obj, q0, x0, sel, "1 node", stages, stats, lam)
             # the 1-node grasp did not converge: a cold start (its time still counts)
-        x0 = self.initial_guess(obj, q0)
         # a cold start with the planes first closes the grasp without them (a hold
         # problem: without the forces too), then starts the planes from that grasp
+        x0 = start.cold_start(self, obj, q0, planes=self.closing is None)
         if sel.planes is not Planes.OFF:
             pre = self._run(obj, q0, x0, Selection(sel.n_z, sel.objective, Planes.OFF, False),
                             "cold", ())  # fmt: skip
@@ -540,23 +626,52 @@ class GraspProblem:
 
         ``multipliers``: (lam_g, lam_x) of the start, for a solve whose IPOPT options
         take them (the warm, central N-node stage); otherwise IPOPT makes its own.
+
+        A stage without the planes solves the :attr:`closing` NLP where there is one
+        (``SolverOptions.closing_nlp``); when that does not reach the verdict, the
+        stage is solved again from the same start on the whole NLP (its rows of
+        planes and forces relaxed), the closing run recorded as a stage: IPOPT's path
+        differs between the two (its least-squares multiplier start and its linear
+        systems see the relaxed rows), and on some starts only the whole NLP's path
+        closes the grasp (measured: the Dex3 bottle and jar from their plan-chosen
+        starts).
         """
+        sol = self._solved(obj, q0, x0, sel, how, stages, stats, multipliers)
+        if sol.result.converged or sel.planes is not Planes.OFF or self.closing is None:
+            return sol
+        own = own_stage(sol.result, stages, f"closing NLP (start: {how})")
+        return self._solved(obj, q0, x0, sel, how, list(stages) + [own], sol.stats,
+                            multipliers, whole=True)  # fmt: skip
+
+    def _solved(self, obj, q0, x0, sel, how, stages, stats, multipliers, whole=False):
+        """One IPOPT run of :meth:`_run` (``whole``: on the whole NLP without planes)."""
         p = self.parameters(obj, q0, sel.objective)
-        b = self.solve_bounds(sel, x0)
         # a start that already is a grasp (the spread 1-node one) needs no large
         # initial barrier parameter; "all" adds planes at nodes the 1-node grasp
         # knows nothing of, so it starts those like a cold start
         warm = how == "1 node" and sel.planes is not Planes.ALL
         planes = sel.planes is not Planes.OFF
-        given = {} if multipliers is None else {"lam_g0": multipliers[0], "lam_x0": multipliers[1]}
-        with self._pools[planes, warm].checkout() as solver:
+        form = self.whole if whole else self.formulation(planes)
+        xs = form.own(x0, form.x_index)
+        b = self.solve_bounds(sel, xs, form)
+        given = {}
+        if multipliers is not None:
+            given = {"lam_g0": form.own(multipliers[0], form.g_index),
+                     "lam_x0": form.own(multipliers[1], form.x_index)}  # fmt: skip
+        with self._pools["whole" if whole else planes, warm].checkout() as solver:
             t0 = time.perf_counter()
-            sol = solver(x0=x0, p=p, lbx=b.lbx, ubx=b.ubx, lbg=b.lbg, ubg=b.ubg, **given)
+            sol = solver(x0=xs, p=p, lbx=b.lbx, ubx=b.ubx, lbg=b.lbg, ubg=b.ubg, **given)
             wall = time.perf_counter() - t0 + sum(st["solve_time_s"] for st in stages)
             ipopt_stats = solver.stats()
-        x = np.array(sol["x"]).ravel()
+        # the unknowns the closing NLP has not keep their start (fixed there); its
+        # multipliers are those of the whole NLP's rows and unknowns it has (0 elsewhere)
+        x = form.whole(sol["x"], form.x_index, x0)
         g = np.array(sol["g"]).ravel()
         violation = np.maximum(b.lbg - g, 0) + np.maximum(g - b.ubg, 0)
+        lam = (sol["lam_g"], sol["lam_x"])
+        if form.x_index is not None:
+            lam = (form.whole(lam[0], form.g_index, np.zeros(self.n_constraints)),
+                   form.whole(lam[1], form.x_index, np.zeros(self.n_variables)))  # fmt: skip
         info = {
             "bounds": asdict(self.bounds),
             "solver": self.ipopt_options(planes, warm),
@@ -565,7 +680,7 @@ class GraspProblem:
             "stages": list(stages),
         }
         result = self._result(obj, q0, x, p, sel, ipopt_stats, wall, violation, info)
-        return Solution(result, tuple(stats) + (ipopt_stats,), (sol["lam_g"], sol["lam_x"]))
+        return Solution(result, tuple(stats) + (ipopt_stats,), lam)
 
     def _result(self, obj, q0, x, p, sel, stats, wall, violation, info) -> GraspResult:
         """The GraspResult of a solution x (the verdict by J1_TOL, J2_TOL, CONSTRAINT_TOL)."""
@@ -603,6 +718,7 @@ class GraspProblem:
 
 __all__ = [
     "CORE_FRACTION",
+    "Formulation",
     "GraspProblem",
     "HoldOptions",
     "ReachBounds",

@@ -20,8 +20,9 @@ from ..model.contacts import facing_angle, pad_start
 from .blocks.hold import starting_forces
 
 
-def cold_start(prob, obj, q0: np.ndarray, trajectory=None) -> np.ndarray:
-    """x0 of a cold start of ``prob``: no motion, contacts facing ``obj``, planes at q_0."""
+def cold_start(prob, obj, q0: np.ndarray, trajectory=None, planes: bool = True) -> np.ndarray:
+    """x0 of a cold start of ``prob``: no motion, contacts facing ``obj``, planes at q_0
+    (``planes`` False: left at 0, for a stage without planes whose grasp places them)."""
     lay = prob.x_layout
     x0 = np.zeros(prob.n_variables)
     for b in lay.select("configuration"):
@@ -38,7 +39,8 @@ def cold_start(prob, obj, q0: np.ndarray, trajectory=None) -> np.ndarray:
             x0[first + 2 * k : first + 2 * k + 2] = pad_start(s)
         else:
             x0[first + 2 * k] = facing_angle(s, to_obj)
-    guess_planes(prob, x0, obj, trajectory)
+    if planes:
+        guess_planes(prob, x0, obj, trajectory)
     return x0
 
 

@@ -101,6 +101,9 @@ class Construction:
     outputs: dict[str, ca.SX] = field(default_factory=dict)
     terms: dict[str, ca.SX] = field(default_factory=dict)
     velocities: list = field(default_factory=list)
+    #: the positions (in the x and g layouts) of the pieces that blocks outside the
+    #: closing stage added (:attr:`Block.closing`)
+    opening: dict = field(default_factory=lambda: {"x": set(), "g": set()})
 
     def assemble(self, blocks) -> tuple[tuple, tuple]:
         """Every block's stage rows at nodes 1 ... N, then its terminal rows: the finished
@@ -108,11 +111,20 @@ class Construction:
         self.x.in_stage = self.g.in_stage = True
         for node in range(1, self.nodes + 1):
             for block in blocks:
-                block.stage(self, node)
+                self._add(block, block.stage, node)
         self.x.in_stage = self.g.in_stage = False
         for block in blocks:
-            block.terminal(self)
+            self._add(block, block.terminal)
         return self.x.finish(), self.g.finish()
+
+    def _add(self, block, method, *args) -> None:
+        """Call one of ``block``'s methods, noting what it added if the block is not part
+        of the closing stage."""
+        nx, ng = self.x.count, self.g.count
+        method(self, *args)
+        if not block.closing:
+            self.opening["x"].update(range(nx, self.x.count))
+            self.opening["g"].update(range(ng, self.g.count))
 
     def final_placements(self) -> list:
         """Joint placements at the final node q_N (computed once, shared by the blocks)."""
@@ -126,6 +138,12 @@ class Block:
 
     #: the objective term this block adds (its weight is a parameter), if any
     term: str | None = None
+    #: whether the block is part of the stage that first closes the grasp (a cold
+    #: start's stage without planes and forces); a block that is off in that stage
+    #: (its unknowns fixed, its rows relaxed) says False; with
+    #: ``SolverOptions.closing_nlp`` the stage is solved in an NLP without it
+    #: (:attr:`~pingrasp.nlp.problem.GraspProblem.closing`)
+    closing: bool = True
 
     def stage(self, c: Construction, node: int) -> None:
         """Add node ``node``'s unknowns and rows."""

@@ -84,6 +84,7 @@ class HoldForces(Block):
 
     pads: tuple
     options: HoldOptions
+    closing = False  # off in the stage that first closes the grasp
 
     def edges(self, c: Construction) -> list:
         """The cone edges e_ik of every contact, contact by contact (3-vectors, world)."""

@@ -168,6 +168,12 @@ class SeparationConstraints:
             sorted({link for _, _, link in skipped_shapes(hand)} | set(exclude))
         )
         self.tolerance = float(tolerance)
+        # min_{y in O} n^T y of a numeric n and object: one CasADi function (the plane
+        # guess of every solve asks for it per shape; DM arithmetic was most of its cost)
+        n, P = ca.SX.sym("n", 3), ca.SX.sym("P", object_type.n_params())
+        self.lowest_support = ca.Function(
+            "lowest_support", [n, P], [ca.mmin(ca.vertcat(*object_type.lower_support(n, P)))]
+        )
 
     @property
     def n_variables(self) -> int:
@@ -205,8 +211,7 @@ class SeparationConstraints:
             nn = np.linalg.norm(n)
             n = n / nn if nn > 1e-12 else np.array([0.0, 0.0, 1.0])
             hi = float(np.max(pts @ n) + prim.radius)
-            supports = self.object_type.lower_support(ca.DM(n), ca.DM(obj.params()))
-            lo = min(float(v) for v in supports)
+            lo = float(self.lowest_support(n, obj.params()))
             out.append(np.r_[n, 0.5 * (hi + lo)])
         return np.concatenate(out) if out else np.zeros(0)
 
@@ -230,6 +235,7 @@ class TangentPlanes(Block):
     tolerance: float = PENETRATION_TOLERANCE
     #: whether the object's closed contacts are tangent (rows off under J1 + J2)
     tangent_at_closure: bool = True
+    closing = False  # off in the stage that first closes the grasp
 
     def terminal(self, c: Construction) -> None:
         half = self.tolerance / 2
@@ -257,6 +263,7 @@ class SeparatingPlanes(Block):
     separation: SeparationConstraints
     built: Planes
     skip: frozenset = field(default_factory=frozenset)
+    closing = False  # off in the stage that first closes the grasp
 
     def terminal(self, c: Construction) -> None:
         for node in self.built.nodes(c.nodes):

@@ -120,7 +120,7 @@ def plan_many(scenarios, grasps: int, seed: int = 0, out: str | Path = "plan", *
               jobs: int = 1, simulate: bool | None = None, gallery: int = DEFAULT_GALLERY,
               tolerances: Tolerances | None = None, progress: bool = False,
               force: bool = False, scheduler: str | None = None, compile: bool = False,
-              **plan_keys) -> list[GraspSet]:  # fmt: skip
+              closing_nlp: bool = False, **plan_keys) -> list[GraspSet]:  # fmt: skip
     """A plan of K attempts per scenario (module docstring).
 
     ``plan_keys``: the ``[plan]`` keys (approach, half_angle_deg, standoff_range,
@@ -130,16 +130,18 @@ def plan_many(scenarios, grasps: int, seed: int = 0, out: str | Path = "plan", *
     a Dask scheduler's address whose workers solve (else ``$PINGRASP_SCHEDULER``, else
     ``jobs`` local processes); ``compile``: the NLPs' derivatives as compiled code
     (``SolverOptions.compile``: the same grasps, the same index and hashes, faster
-    after a first compile).
+    after a first compile); ``closing_nlp``: ``SolverOptions.closing_nlp`` (another
+    IPOPT path: other grasps, another settings hash).
     """
     k = whole_number(grasps, "grasps (the number of attempts K)")
     seed = whole_number(seed, "seed", least=0)
     jobs = whole_number(jobs, "jobs")
     scheduler = scheduler_address(scheduler)  # a malformed address fails before any attempt
     loaded = [load_plan(s, simulate=simulate, **plan_keys) for s in scenarios]
-    if compile:
-        loaded = [(sc.replace(solver=replace(sc.solver, compile=True)), st)
-                  for sc, st in loaded]  # fmt: skip
+    if compile or closing_nlp:
+        loaded = [(sc.replace(solver=replace(sc.solver, compile=compile or sc.solver.compile,
+                                             closing_nlp=closing_nlp or sc.solver.closing_nlp)),
+                   st) for sc, st in loaded]  # fmt: skip
     if not loaded:
         raise PingraspError("no scenario to plan")
     for sc, _ in loaded:

@@ -87,6 +87,8 @@ def scenario_settings(sc) -> dict:
     }
     if mesh is not None:
         settings["object_file"] = mesh
+    if sc.solver.closing_nlp:  # another IPOPT path, other grasps (absent: the hashes before it)
+        settings["closing_nlp"] = True
     if sc.model == "synergy":
         path = sc.synergy_source()
         settings["synergy_file"] = None if path is None else str(path)
