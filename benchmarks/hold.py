@@ -13,8 +13,9 @@ matrix from $PINGRASP_SYNERGIES or ../shared/data/):
   analysis of the hold check) at N = 10, and the MuJoCo hold test of that grasp
   (``pingrasp.sim.simulate``), as separate columns;
 * the hold solve at N = 1 with compiled derivatives (``[solver] compile = true``:
-  pingrasp.nlp.compiled), its time against the uncompiled one of the same run, and the
-  build of each NLP with its compile (into this run's own cache: a cold compile);
+  pingrasp.nlp.compiled), with the closing NLP (``[solver] closing_nlp = true``) and
+  with both, its time against the default one of the same run, and the build of each
+  NLP with its compile (into this run's own cache: a cold compile);
 * the start of the forces (docs/formulation.md, "How a hold solve starts"): pingrasp's
   (:func:`~pingrasp.nlp.blocks.hold.starting_forces`: 0.9 of the budget spread evenly
   over the cone edges plus 0.1 of each disturbance's NNLS balance at the start's
@@ -140,28 +141,35 @@ def main(argv=None) -> int:
             print(lines[-1], flush=True)
     lines += [
         "",
-        "## Compiled derivatives (N = 1, `[solver] compile = true`)",
+        "## Compiled derivatives and the closing NLP (N = 1)",
         "",
-        "The same solves with the NLP's derivatives as compiled C (pingrasp.nlp.compiled), "
-        "in the same run; the build (compile included, into this run's own cache) is "
-        "timed once per NLP.",
+        "The same solves with the NLP's derivatives as compiled C (`[solver] compile = "
+        "true`: pingrasp.nlp.compiled), with the first stage on the closing NLP (`[solver] "
+        "closing_nlp = true`: docs/formulation.md, 'The closing NLP'; another IPOPT path), "
+        "and with both, in the same run; the build (compile included, into this run's own "
+        "cache: the whole NLP's library compiled for `compiled` is loaded for "
+        "`compiled + closing`) is timed once per NLP.",
         "",
-        "| model | converged | iterations | solve [s] | time / uncompiled | build [s] |",
-        "|---|---|---|---|---|---|",
+        "| model | variant | converged | iterations | solve [s] | time / default | build [s] |",
+        "|---|---|---|---|---|---|---|",
     ]
+    variants = (("compiled", {"compile": True}), ("closing", {"closing_nlp": True}),
+                ("compiled + closing", {"compile": True, "closing_nlp": True}))  # fmt: skip
     with tempfile.TemporaryDirectory() as cache:
         os.environ["PINGRASP_CACHE"] = cache
         for label, kw in models:
-            sc = base.replace(nodes=1, **kw)
-            sc = sc.replace(solver=replace(sc.solver, compile=True))
-            t0 = time.perf_counter()
-            solver.problem(sc)
-            build = time.perf_counter() - t0
-            c = solve_case(solver, sc, args.repeats)
-            ratio = c["time"].median / rows[label, 1]["time"].median
-            lines.append(f"| {label} | {'yes' if c['converged'] else 'no'} | {c['iterations']} | "
-                         f"{c['time'].text()} | {ratio:.2f} | {build:.1f} |")  # fmt: skip
-            print(lines[-1], flush=True)
+            for variant, options in variants:
+                sc = base.replace(nodes=1, **kw)
+                sc = sc.replace(solver=replace(sc.solver, **options))
+                t0 = time.perf_counter()
+                solver.problem(sc)
+                build = time.perf_counter() - t0
+                c = solve_case(solver, sc, args.repeats)
+                ratio = c["time"].median / rows[label, 1]["time"].median
+                lines.append(f"| {label} | {variant} | {'yes' if c['converged'] else 'no'} | "
+                             f"{c['iterations']} | {c['time'].text()} | {ratio:.2f} | "
+                             f"{build:.1f} |")  # fmt: skip
+                print(lines[-1], flush=True)
     lines += [
         "",
         "## The whole answer and the physics check (N = 10)",

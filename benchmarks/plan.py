@@ -5,7 +5,9 @@
 For each mode (``hold``: the plan's default, force closure by construction; ``touch``: the
 constrained grasp, non-interpenetration at the final node; either with ``-compiled``: the
 NLPs' derivatives as compiled C, ``--compile``, after one plan of K = 1 that compiles
-them into this run's own cache, timed on its own) and each K, the tripod plan
+them into this run's own cache, timed on its own; with ``-closing``: ``--closing-nlp``,
+the first stage on the NLP without planes and forces; ``hold-compiled-closing``: both)
+and each K, the tripod plan
 (scenarios/tripod.toml, Santello's 15 synergies, N = 1, seed 0) is run from scratch
 (``force=True``) with ``jobs = 1`` and ``jobs = 2`` (the process pool: each worker builds
 its NLP once), each in a fresh process, end to end: wall and CPU time include that
@@ -81,9 +83,9 @@ def plan_in_process(queue, sc, k: int, jobs: int, grasp: str, folder: str) -> No
     """The plan, in the process :func:`run_case` starts: (summary, rows) into ``queue``."""
     from pingrasp.study.plan import plan
 
-    mode, _, variant = grasp.partition("-")
+    mode, *variants = grasp.split("-")
     gs = plan(sc, k, seed=0, out=Path(folder), jobs=jobs, grasp=mode, gallery=0, force=True,
-              compile=variant == "compiled")  # fmt: skip
+              compile="compiled" in variants, closing_nlp="closing" in variants)  # fmt: skip
     queue.put((gs.summary(), gs.rows))
 
 
@@ -125,14 +127,15 @@ def main(argv=None) -> int:
 
     csv = args.synergy_file or os.environ.get("PINGRASP_SYNERGIES") or DEFAULT_CSV
     sc = Scenario.load("tripod").replace(synergy_file=str(csv))
-    results, compile_wall = [], None
+    results, compile_wall = [], {}
     with tempfile.TemporaryDirectory() as tmp:
-        if any(m.endswith("-compiled") for m in args.modes):
-            # a cache of compiled code of this run's own: the first plan compiles (timed
-            # on its own), every case after it loads the libraries
-            os.environ["PINGRASP_CACHE"] = str(Path(tmp) / "cache")
-            compile_wall = run_case(sc, 1, 1, "hold-compiled", Path(tmp) / "compile")["wall"]
-            print(f"compiling the hold NLPs (a plan of K = 1): {compile_wall:.1f} s", flush=True)
+        os.environ["PINGRASP_CACHE"] = str(Path(tmp) / "cache")
+        for mode in (m for m in args.modes if "compiled" in m.split("-")):
+            # a cache of compiled code of this run's own: a first plan of each compiled
+            # mode compiles its NLPs (timed on its own), the cases load the libraries
+            compile_wall[mode] = run_case(sc, 1, 1, mode, Path(tmp) / f"compile-{mode}")["wall"]
+            print(f"compiling {mode}'s NLPs (a plan of K = 1): {compile_wall[mode]:.1f} s",
+                  flush=True)  # fmt: skip
         for mode in args.modes:
             for k in args.grasps:
                 one = run_case(sc, k, 1, mode, Path(tmp) / f"{mode}{k}_1")
@@ -151,10 +154,16 @@ def main(argv=None) -> int:
         "The tripod plan (Santello's 15 synergies, N = 1, seed 0), from scratch, end to end "
         "(workers' start and NLP builds included).", "", table(results), "",
     ])  # fmt: skip
-    if compile_wall is not None:
-        text += (f"\nMode `-compiled`: `plan(..., compile=True)` (the NLPs' derivatives as "
+    if compile_wall:
+        took = ", ".join(f"{m} {w:.1f} s" for m, w in compile_wall.items())
+        text += (f"\nModes `-compiled`: `plan(..., compile=True)` (the NLPs' derivatives as "
                  f"compiled C, pingrasp.nlp.compiled), loaded from a cache that a plan of K = 1 "
-                 f"filled first; that plan, compiling, took {compile_wall:.1f} s.\n")  # fmt: skip
+                 f"of the mode filled first; those plans, compiling, took {took}.\n")  # fmt: skip
+    if any("closing" in m.split("-") for m in args.modes):
+        text += ("\nModes `-closing`: `plan(..., closing_nlp=True)` (`--closing-nlp`: the "
+                 "first stage of each grasp on the NLP without planes and forces, "
+                 "docs/formulation.md, 'The closing NLP'): other grasps than the "
+                 "default's.\n")  # fmt: skip
     if args.out:
         args.out.write_text(text)
         print(f"wrote {args.out}")
