@@ -349,3 +349,24 @@ def test_a_solve_that_stops_short_runs_once_more_from_where_it_stopped():
         if r.converged and r.info["start"] == "cold":
             break  # enough iterations: no restart needed from here on
     assert restarted  # some limit stops IPOPT near the grasp
+
+
+@pytest.mark.parametrize("grasp", ["touch", "hold"])
+def test_the_reported_iterations_and_time_count_each_ipopt_run_once(solver, grasp):
+    """A solve over N > 1 nodes with the planes on runs IPOPT four times (the 1-node
+    grasp without and with the planes, then the N-node problem); its iterations are
+    the sum of the runs' own, and its stages list each run once (the 1-node stage
+    without what its own stage before it took: until 2026-12-23 that was counted twice)."""
+    sc = Scenario.load("tripod").replace(model="full", nodes=2, non_penetration="final",
+                                         grasp=grasp)  # fmt: skip
+    prob = solver.problem(sc)
+    q0 = sc.initial_configuration(prob.hand, prob.synergies)
+    sol = prob.solution(sc.make_object(), q0)
+    r = sol.result
+    assert r.converged, r.status
+    runs = [int(s["iter_count"]) for s in sol.stats]
+    assert [st["stage"] for st in r.info["stages"]] == ["without planes", "1 node"]
+    assert len(runs) == 3
+    assert r.iterations == sum(runs)
+    assert [st["iterations"] for st in r.info["stages"]] == runs[:2]
+    assert r.solve_time > sum(st["solve_time_s"] for st in r.info["stages"]) > 0

@@ -599,7 +599,7 @@ class GraspProblem:
                 obj, q0, n_z=sel.n_z, objective=sel.objective, non_penetration=first
             )
             r = coarse.result
-            stages += r.info["stages"] + [dict(r.summary(), stage="1 node")]
+            stages += r.info["stages"] + [own_stage(r, r.info["stages"], "1 node")]
             stats += coarse.stats
             if r.converged:
                 x0 = start.lift(self, r, obj, q0)
