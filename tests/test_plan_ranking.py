@@ -55,9 +55,21 @@ def test_near_duplicates_collapse_onto_the_better_grasp():
     assert sum(r["rank"] is not None for r in wide) == 3  # r0, r1, r2 one grasp now
 
 
+def _same(a, b, tol) -> bool:
+    """The module docstring's rule, written here with Pinocchio (the test's own oracle)."""
+    pa = np.reshape(a["contact_points_m"], (-1, 3))
+    pb = np.reshape(b["contact_points_m"], (-1, 3))
+    if pa.shape != pb.shape or np.linalg.norm(pa - pb, axis=1).max() > tol.contact_mm * 1e-3:
+        return False
+    ma, mb = (pin.XYZQUATToSE3(np.array(r["wrist_pose"])) for r in (a, b))
+    if np.linalg.norm(ma.translation - mb.translation) > tol.wrist_mm * 1e-3:
+        return False
+    return np.degrees(np.linalg.norm(pin.log3(ma.rotation.T @ mb.rotation))) <= tol.wrist_deg
+
+
 def test_the_duplicate_search_is_the_pairwise_rule():
     """rank_rows compares a grasp with every distinct one at once; the result is that
-    of same_grasp applied to each in turn, on crowded random rows (many near pairs)."""
+    of the rule applied to each in turn, on crowded random rows (many near pairs)."""
     rng = np.random.default_rng(3)
     tol = Tolerances()
     rows = [_row(i, float(rng.uniform(0, 0.2)), points=rng.normal(0, 0.004, 3) + (0, 0, 0.03),
@@ -66,7 +78,8 @@ def test_the_duplicate_search_is_the_pairwise_rule():
     rows.append(_row(300, 0.1, contact_points_m=[0.0, 0.0, 0.03]))  # one contact only
     distinct, expected = [], {}
     for r in sorted(rows, key=order_key):
-        first = next((d for d in distinct if same_grasp(r, d, tol)), None)
+        first = next((d for d in distinct if _same(r, d, tol)), None)
+        assert (first is not None) == any(same_grasp(r, d, tol) for d in distinct)
         if first is None:
             distinct.append(r)
         expected[r["id"]] = (len(distinct) if first is None else None,

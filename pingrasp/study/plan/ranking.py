@@ -63,51 +63,52 @@ def _rotation(pose) -> np.ndarray:
     ])  # fmt: skip
 
 
+def _features(row: dict) -> tuple:
+    """(contact points (k, 3) [m], wrist pose, wrist rotation) of an index row."""
+    w = np.asarray(row["wrist_pose"], dtype=float)
+    points = np.asarray(row["contact_points_m"], dtype=float).reshape(-1, 3)
+    return points, w, _rotation(w)
+
+
+def _repeats(features: tuple, others: list[tuple], tol: Tolerances) -> np.ndarray:
+    """For each of ``others`` (features of grasps with as many contacts), whether the
+    grasp of ``features`` repeats it (the module docstring's rule), all at once."""
+    p, w, R = features
+    P = np.stack([o[0] for o in others])
+    W = np.stack([o[1][:3] for o in others])
+    Rs = np.stack([o[2] for o in others])
+    close = np.max(np.linalg.norm(P - p, axis=2), axis=1) <= tol.contact_mm * 1e-3
+    close &= np.linalg.norm(W - w[:3], axis=1) <= tol.wrist_mm * 1e-3
+    c = (np.einsum("nij,ik->njk", Rs, R).trace(axis1=1, axis2=2) - 1.0) / 2.0
+    return close & (np.degrees(np.arccos(np.clip(c, -1.0, 1.0))) <= tol.wrist_deg)
+
+
 def same_grasp(a: dict, b: dict, tol: Tolerances) -> bool:
     """Whether rows ``a`` and ``b`` hold the same grasp within ``tol``."""
-    pa = np.asarray(a["contact_points_m"], dtype=float).reshape(-1, 3)
-    pb = np.asarray(b["contact_points_m"], dtype=float).reshape(-1, 3)
-    if pa.shape != pb.shape or np.max(np.linalg.norm(pa - pb, axis=1)) > tol.contact_mm * 1e-3:
-        return False
-    wa, wb = np.asarray(a["wrist_pose"], dtype=float), np.asarray(b["wrist_pose"], dtype=float)
-    if np.linalg.norm(wa[:3] - wb[:3]) > tol.wrist_mm * 1e-3:
-        return False
-    c = (np.trace(_rotation(wa).T @ _rotation(wb)) - 1.0) / 2.0
-    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))) <= tol.wrist_deg
+    fa, fb = _features(a), _features(b)
+    return fa[0].shape == fb[0].shape and bool(_repeats(fa, [fb], tol)[0])
 
 
 class _Distinct:
-    """The distinct grasps found so far, as arrays: a new grasp is compared with all of
-    them at once (a loop of :func:`same_grasp` made ranking K = 1000 attempts cost
-    ~10 s, quadratic in K), by the same rule."""
+    """The distinct grasps found so far: a new grasp is compared with all of them at
+    once (a loop of :func:`same_grasp` made ranking K = 1000 attempts cost ~10 s,
+    quadratic in K), by the same rule."""
 
     def __init__(self) -> None:
         self.rows: list[dict] = []
-        self._points: list[np.ndarray] = []
-        self._wrists: list[np.ndarray] = []
-        self._rotations: list[np.ndarray] = []
+        self._features: list[tuple] = []
 
     def first_same(self, row: dict, tol: Tolerances) -> dict | None:
-        """The first distinct grasp that ``row`` repeats (:func:`same_grasp`), or None."""
-        p = np.asarray(row["contact_points_m"], dtype=float).reshape(-1, 3)
-        w = np.asarray(row["wrist_pose"], dtype=float)
-        R = _rotation(w)
-        shaped = [i for i, q in enumerate(self._points) if q.shape == p.shape]
+        """The first distinct grasp that ``row`` repeats, or None (``row`` is then
+        distinct, and kept)."""
+        f = _features(row)
+        shaped = [i for i, g in enumerate(self._features) if g[0].shape == f[0].shape]
         if shaped:
-            P = np.stack([self._points[i] for i in shaped])
-            W = np.stack([self._wrists[i][:3] for i in shaped])
-            Rs = np.stack([self._rotations[i] for i in shaped])
-            close = np.max(np.linalg.norm(P - p, axis=2), axis=1) <= tol.contact_mm * 1e-3
-            close &= np.linalg.norm(W - w[:3], axis=1) <= tol.wrist_mm * 1e-3
-            c = (np.einsum("nij,ik->njk", Rs, R).trace(axis1=1, axis2=2) - 1.0) / 2.0
-            close &= np.degrees(np.arccos(np.clip(c, -1.0, 1.0))) <= tol.wrist_deg
-            hits = np.flatnonzero(close)
+            hits = np.flatnonzero(_repeats(f, [self._features[i] for i in shaped], tol))
             if len(hits):
                 return self.rows[shaped[hits[0]]]
         self.rows.append(row)
-        self._points.append(p)
-        self._wrists.append(w)
-        self._rotations.append(R)
+        self._features.append(f)
         return None
 
 
