@@ -148,6 +148,25 @@ def test_box_face_numeric_agrees_with_casadi_and_starts_at_its_centre():
     assert facing_angle(s, np.array([1.0, 2.0, 3.0])) == 0.0
 
 
+@pytest.mark.parametrize("kind", ["cylinder", "sphere", "capsule", "box_face"])
+def test_numeric_point_is_the_dm_arithmetic_for_each_shape(kind):
+    """surface_point_numeric's cached function gives surface_point's DM numbers bit for
+    bit, and a surface of another size or placement gets its own function."""
+    if kind == "box_face":
+        s, other = _box_face([0.1, -1.0, 0.2]), _box_face([1.0, 0.0, 0.0])
+    else:
+        s, other = _surface(kind, placement=_placement()), _surface(kind, radius=0.02, half=0.03)
+    rng = np.random.default_rng(3)
+    for xi in rng.uniform(-0.05, 0.05, (20, 2)):
+        for surf in (s, other):
+            x, n = surface_point(surf, ca.DM(xi))
+            xn, nn = surface_point_numeric(surf, xi)
+            np.testing.assert_array_equal(xn, np.array(x).ravel())
+            np.testing.assert_array_equal(nn, np.array(n).ravel())
+    assert not np.allclose(surface_point_numeric(s, [0.01, 0.0])[0],
+                           surface_point_numeric(other, [0.01, 0.0])[0])  # fmt: skip
+
+
 PAD_CASES = [
     ("cylinder", [0.0, -1.0, 0.3], 60.0),
     ("cylinder", [1.0, 0.0, 0.0], 5.0),

@@ -86,8 +86,25 @@ def surface_bounds(surface: ContactSurface) -> tuple[np.ndarray, np.ndarray]:
     return np.array([-2 * math.pi, -hb]), np.array([2 * math.pi, hb])
 
 
+#: :func:`surface_point` of a surface's shape as one CasADi function, by that shape
+_NUMERIC: dict[tuple, ca.Function] = {}
+
+
 def surface_point_numeric(surface: ContactSurface, xi) -> tuple[np.ndarray, np.ndarray]:
-    x, n = surface_point(surface, ca.DM(np.asarray(xi, dtype=float)))
+    """:func:`surface_point` at numeric ``xi``: (rho, n) as arrays (3,).
+
+    Evaluated by a CasADi function of :func:`surface_point`'s expressions, made once per
+    surface shape (kind, sizes, placement): the same operations as on DM numbers, about
+    a fifth of the time (a plan attempt asks for it some ten times).
+    """
+    key = (surface.kind, surface.radius, surface.half_length, surface.placement.tobytes())
+    f = _NUMERIC.get(key)
+    if f is None:
+        if len(_NUMERIC) >= 4096:  # many hands in one process: start the cache again
+            _NUMERIC.clear()
+        s = ca.SX.sym("xi", 2)
+        f = _NUMERIC[key] = ca.Function("surface_point", [s], list(surface_point(surface, s)))
+    x, n = f(np.asarray(xi, dtype=float).reshape(2))
     return np.array(x).ravel(), np.array(n).ravel()
 
 

@@ -174,6 +174,9 @@ class SeparationConstraints:
         self.lowest_support = ca.Function(
             "lowest_support", [n, P], [ca.mmin(ca.vertcat(*object_type.lower_support(n, P)))]
         )
+        # ... and of every shape's n at once (3 x shapes -> 1 x shapes): one call of some
+        # 80 us where one per shape was most of the guess's time
+        self._lowest_supports = self.lowest_support.map(max(len(self.primitives), 1))
 
     @property
     def n_variables(self) -> int:
@@ -202,7 +205,9 @@ class SeparationConstraints:
         model = self.hand.model
         data = model.createData()
         pin.forwardKinematics(model, data, q)
-        out = []
+        if not self.primitives:
+            return np.zeros(0)
+        normals, highest = [], []
         for prim in self.primitives:
             M = data.oMi[prim.joint]
             pts = np.array([M.act(pt) for pt in prim.points])
@@ -210,10 +215,12 @@ class SeparationConstraints:
             n = obj.position - centre
             nn = np.linalg.norm(n)
             n = n / nn if nn > 1e-12 else np.array([0.0, 0.0, 1.0])
-            hi = float(np.max(pts @ n) + prim.radius)
-            lo = float(self.lowest_support(n, obj.params()))
-            out.append(np.r_[n, 0.5 * (hi + lo)])
-        return np.concatenate(out) if out else np.zeros(0)
+            normals.append(n)
+            highest.append(float(np.max(pts @ n) + prim.radius))
+        N = np.array(normals)
+        lowest = np.array(self._lowest_supports(N.T, obj.params())).ravel()
+        b = 0.5 * (np.array(highest) + lowest)
+        return np.hstack([N, b[:, None]]).ravel()
 
 
 @dataclass(frozen=True, eq=False)
