@@ -268,6 +268,28 @@ def test_restoring_the_squeezed_state_is_redoing_the_squeeze(good):
     assert restored == fresh and np.array_equal(data.qpos, fresh_data.qpos)
 
 
+def test_a_held_object_does_not_creep(hold):
+    """MuJoCo's friction is a soft constraint: an object held well inside its friction
+    cones creeps under a steady push, at a rate that impratio (sim.model.IMPRATIO) sets.
+    With the protocol's 100 the hold grasp moves less than 0.1 mm in the second second
+    of every push (0.02-0.05 mm measured; at impratio 10 0.13-0.50 mm, a creep that lost
+    three grasps of the hold sweep after 1-2 s of a push with every contact loaded)."""
+    sm = build_model(hold)
+    kind = mujoco.mjtState.mjSTATE_INTEGRATION
+    data = mujoco.MjData(sm.model)
+    check.squeeze(sm, hold, data, check.Recorder(sm, 10**6))
+    state = np.empty(mujoco.mj_stateSize(sm.model, kind))
+    mujoco.mj_getState(sm.model, data, state, kind)
+    drift = {}
+    for direction in DIRECTIONS:
+        mujoco.mj_setState(sm.model, data, state, kind)
+        mujoco.mj_forward(sm.model, data)
+        check.push(sm, data, direction, 1.0, sm.object_pose, check.Recorder(sm, 10**6))
+        second = check.push(sm, data, direction, 1.0, sm.object_pose, check.Recorder(sm, 10**6))
+        drift[direction] = second.max_displacement
+    assert max(drift.values()) < 1e-4, drift
+
+
 def test_the_report_is_json_with_a_trajectory(good_report):
     d = json.loads(json.dumps(good_report.to_dict()))
     traj = d["trajectory"]

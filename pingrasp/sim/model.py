@@ -44,8 +44,12 @@ writing any file:
   ``solref`` :data:`SOLREF` (a stiffer contact than MuJoCo's default 0.02 s time
   constant, so that a held object sinks ~0.1-0.4 mm into the fingers, not ~1 mm),
   MuJoCo's default ``solimp``, and ``impratio`` :data:`IMPRATIO` (friction constraints
-  ten times stiffer than the normal ones: at MuJoCo's default 1 an object held well
-  inside its friction cones creeps out at mm/s; the friction coefficient is unchanged).
+  a hundred times stiffer than the normal ones: MuJoCo's friction is a soft constraint,
+  and an object held well inside its friction cones creeps: at MuJoCo's default 1 by
+  mm/s, at 10 still by about 1 mm/s on some hold grasps, which lost three of the hold
+  sweep's capsules and boxes after 1-2 s of a push with every contact loaded; at 100
+  the creep is ~0.05 mm/s.  The friction coefficient and the cone are unchanged: a
+  contact beyond its cone still slides; docs/simulation.md measures it).
 * **Integrator**: ``implicitfast``, timestep :data:`TIMESTEP` s.
 
 Joint names in MuJoCo are the URDF's, so :class:`SimModel` maps the joint
@@ -72,7 +76,7 @@ OBJECT_MASS = 0.1  # [kg]
 FRICTION = float(QUALITY["mu"])  # [-], sliding; the synthesis' Coulomb coefficient
 CONDIM = 3
 SOLREF = (0.005, 1.0)  # [s], [-]: contact time constant and damping ratio
-IMPRATIO = 10.0  # [-] friction-to-normal constraint impedance (elliptic cones): no creep
+IMPRATIO = 100.0  # [-] friction-to-normal constraint impedance (elliptic cones): no creep
 KP = 5.0  # [N m/rad] position servo stiffness of every hand joint
 DAMPRATIO = 1.0  # critically damped servos
 ARMATURE = 1e-4  # [kg m^2] on every hand joint
