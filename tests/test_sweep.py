@@ -23,6 +23,7 @@ from pingrasp.study import sweep
 from pingrasp.study.provenance import code_digest
 from pingrasp.study.solver import Solver
 from pingrasp.study.sweep import SweepRow
+from pingrasp.study.sweep import run as sweep_run
 
 # Santello's matrix: ../shared/data beside the repository, else $PINGRASP_SYNERGIES
 CSV = next(
@@ -348,7 +349,8 @@ SOLVED_LAYOUT = [
     "solve_time_s", "J", "J1_m2", "J2", "contact_gap_m", "max_penetration_m", "quality",
     "force_closure", "epsilon_l1", "epsilon_linf", "gws_volume_l1", "pad_angle_max_deg", "pads",
     "sim_success", "simulation", "error", "solver_success", "constraint_violation",
-    "build_time_s", "row_time_s", "stages", "verification", "versions", "finished", "pid",
+    "build_time_s", "row_time_s", "stages", "start", "restarts", "verification", "versions",
+    "finished", "pid",
 ]  # fmt: skip
 FAILED_LAYOUT = [
     "format", "key", "grasp", "model", "n_z", "objective", "settings_hash", "scenario",
@@ -443,3 +445,70 @@ def test_a_mesh_objects_rows_hash_its_content_not_where_it_lies(tmp_path):
     shutil.copy(other, tmp_path / "b" / "meshes" / "bottle.ply")
     moved = Scenario.load(tmp_path / "b" / "bottle.toml")
     assert settings_hash(scenario_settings(moved)) != hashes[0]
+
+
+class _Solved:
+    """A stand-in result: converged or not, with the numbers a restart summary reads."""
+
+    def __init__(self, converged: bool, tag):
+        self.converged, self.tag = converged, tag
+        self.status, self.J1, self.iterations, self.solve_time = "Solved", 1e-3, 7, 0.5
+
+
+class _RestartSolver:
+    """solve_from converges from the sampled starts in ``good`` only; records every start."""
+
+    def __init__(self, good):
+        from pingrasp.model.hand import Hand
+
+        self.good, self.starts = set(good), []
+        self._prob = type("P", (), {"hand": Hand("hand"), "synergies": None})()
+
+    def problem(self, sc):
+        return self._prob
+
+    def solve_from(self, sc, start, restart):
+        self.starts.append((start, restart))
+        return _Solved(restart["index"] in self.good, restart["index"])
+
+
+def _restart_task(tmp_path, restarts: int):
+    overrides = {"grasp": "hold"}
+    (task,) = sweep_run.plan_tasks((GRASP,), tmp_path, tmp_path / "results", n_z_values=(),
+                               objectives=("j1+j2",), include_full=True, overrides=overrides,
+                               save_results=False, restarts=restarts)  # fmt: skip
+    return task
+
+
+def test_restarts_stop_at_the_first_converged_sampled_start(tmp_path):
+    from pingrasp.study.plan.sampling import StartSpace, sample_start
+
+    task = _restart_task(tmp_path, restarts=5)
+    solver = _RestartSolver(good={2, 4})
+    result, start, tried = sweep_run.restarted(task, solver, _Solved(False, "scenario"))
+    assert (result.tag, start) == (2, 2)  # the first converged start, not a later one
+    assert [t["index"] for t in tried] == [0, 1, 2]
+    assert [t["converged"] for t in tried] == [False, False, True]
+    # start i is the plan's attempt i of seed RESTART_SEED (the default start space)
+    hand = solver._prob.hand
+    length = task.scenario.make_object().characteristic_length
+    for i, (s, info) in enumerate(solver.starts):
+        plan = sample_start(StartSpace(), sweep_run.RESTART_SEED, i, length=length, hand=hand)
+        assert info["index"] == i and info["seed"] == sweep_run.RESTART_SEED
+        assert s.approach == pytest.approx(plan.approach) and s.roll == plan.roll
+        assert s.posture == pytest.approx(plan.posture)
+
+
+def test_restarts_keep_the_scenario_start_unless_a_start_converges(tmp_path):
+    task = _restart_task(tmp_path, restarts=3)
+    first = _Solved(False, "scenario")
+    result, start, tried = sweep_run.restarted(task, _RestartSolver(good=()), first)
+    assert (result, start, len(tried)) == (first, None, 3)
+    done = _Solved(True, "scenario")  # a row that converged tries nothing
+    solver = _RestartSolver(good={0})
+    assert sweep_run.restarted(task, solver, done) == (done, None, []) and not solver.starts
+    none = _restart_task(tmp_path, restarts=0)  # no restarts: the paper's sweeps
+    assert sweep_run.restarted(none, solver, first) == (first, None, [])
+    # restarts are part of a row's settings: a sweep with them does not resume one without
+    assert "restarts" not in none.settings and none.hash != task.hash
+    assert task.settings["restarts"]["starts"] == 3

@@ -228,6 +228,14 @@ def add_sweep(sub) -> None:
         help="objectives, j1+j2 and/or j1 (default: both)",
     )
     p.add_argument("--no-full", action="store_true", help="leave out the full-joint model")
+    p.add_argument(
+        "--restarts",
+        type=count,
+        metavar="R",
+        help="a row that does not converge from its scenario's start tries up to R "
+        "sampled starts (a plan's: approach, roll, stand-off, posture; seed 0) and keeps "
+        "the first that converges (default: none)",
+    )
     p.set_defaults(func=sweep.run)
 
 

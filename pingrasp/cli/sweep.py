@@ -72,6 +72,7 @@ def run(args) -> int:
             jobs=args.jobs,
             progress=True,
             scheduler=args.scheduler,
+            restarts=args.restarts or 0,
         )
         wall = time.perf_counter() - t0
         done = sum(bool(r.converged) for r in rows)

@@ -48,6 +48,7 @@ from ..nlp.options import DynamicsOptions
 from ..nlp.problem import GraspProblem
 from ..result import GraspResult
 from ..synergies import MappedSynergies
+from .approach import approach_wrist
 from .cache import ProblemCache
 from .scenario import Scenario
 
@@ -218,6 +219,20 @@ class Solver:
             obj, q0, x0=x0, n_z=sc.n_z, objective=sc.objective, non_penetration=sc.non_penetration
         )
         return verified(prob, result, obj, scenario=sc.to_dict())
+
+    def solve_from(self, sc: Scenario, start, **info) -> GraspResult:
+        """Solve ``sc`` from another start than its own: ``start`` (a plan's
+        :class:`~pingrasp.study.plan.sampling.Start`: approach, roll, standoff, posture)
+        places the wrist along its approach (:func:`~pingrasp.study.approach.approach_wrist`)
+        with its posture; verified as :meth:`solve`; ``info`` goes into the result's info."""
+        prob = self.problem(sc)
+        obj = sc.make_object()
+        wrist = approach_wrist(prob.hand, start.posture, sc.contacts, obj, start.approach,
+                               start.roll, start.standoff)  # fmt: skip
+        q0 = prob.hand.configuration(start.posture, wrist)
+        result = prob.solve(obj, q0, n_z=sc.n_z, objective=sc.objective,
+                            non_penetration=sc.non_penetration)  # fmt: skip
+        return verified(prob, result, obj, scenario=sc.to_dict(), **info)
 
 
 def solve(scenario: str | Path | Scenario, **overrides) -> GraspResult:

@@ -25,9 +25,8 @@ import pinocchio as pin
 
 from ...analysis.grasp import QUALITY, analyse_result
 from ...analysis.pads import pad_angles
-from ..approach import approach_wrist
 from ..scenario import Scenario
-from ..solver import Solver, process_solver, verified
+from ..solver import Solver, process_solver
 from ..sweep.run import simulation_columns
 from .index import grasp_stem
 from .sampling import StartSpace, draw_pose, sample_start
@@ -71,15 +70,10 @@ def solve_start(task: AttemptTask, solver: Solver):
     obj = sc.make_object()
     start = sample_start(task.space, task.seed, task.index, length=obj.characteristic_length,
                          hand=prob.hand, synergies=prob.synergies, n_z=sc.n_z)  # fmt: skip
-    wrist = approach_wrist(prob.hand, start.posture, sc.contacts, obj, start.approach,
-                           start.roll, start.standoff)  # fmt: skip
-    q0 = prob.hand.configuration(start.posture, wrist)
-    result = prob.solve(obj, q0, n_z=sc.n_z, objective=sc.objective,
-                        non_penetration=sc.non_penetration)  # fmt: skip
     plan_info = {"id": task.id, "index": task.index, "seed": task.seed,
                  "approach": start.approach.tolist(), "roll": start.roll,
                  "standoff": start.standoff}  # fmt: skip
-    return verified(prob, result, obj, scenario=sc.to_dict(), plan=plan_info), start
+    return solver.solve_from(sc, start, plan=plan_info), start
 
 
 def quality(result):

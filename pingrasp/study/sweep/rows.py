@@ -57,6 +57,7 @@ class SweepTask:
     code: str | None
     results_dir: str
     simulate: bool = True
+    restarts: int = 0
 
     @property
     def row_path(self) -> Path:
@@ -89,7 +90,11 @@ class SweepRow:
     ``J1_m2``, ``J2``, ``solver_success`` (IPOPT's), ``constraint_violation`` (largest,
     in the constraints' units), ``build_time_s`` (the NLP's build, once per structure
     and process), ``row_time_s`` (the whole row: solve, verification, analysis,
-    files) and ``stages`` (the solve's stages, :attr:`GraspResult.info`).
+    files) and ``stages`` (the solve's stages, :attr:`GraspResult.info`).  A sweep with
+    restarts (:func:`~pingrasp.study.sweep.run.restarted`): ``start``, the index of the
+    sampled start whose result the row holds (None: the scenario's own start), and
+    ``restarts``, one summary per sampled start tried (index, status, converged, J1,
+    iterations, solve time); ``row_time_s`` includes them.
 
     Coal's check: ``contact_gap_m`` (largest separation of a contact link from the
     object), ``max_penetration_m`` (deepest penetration of any hand link) and
@@ -146,6 +151,8 @@ class SweepRow:
     build_time_s: float | None = None
     row_time_s: float | None = None
     stages: list = field(default_factory=list)
+    start: int | None = None
+    restarts: list = field(default_factory=list)
     verification: dict = field(default_factory=dict)
     versions: dict = field(default_factory=dict)
     finished: str | None = None
@@ -199,8 +206,8 @@ _NUMBERS = ("J", "J1_m2", "J2", "contact_gap_m", "max_penetration_m", "quality",
 # the row of a solve that raised (no numbers)
 _SOLVED_KEYS = (*_IDENTITY, "hand", "nodes", "status", "converged", "iterations",
                 "solve_time_s", *_NUMBERS, "error", "solver_success", "constraint_violation",
-                "build_time_s", "row_time_s", "stages", "verification", "versions", "finished",
-                "pid")  # fmt: skip
+                "build_time_s", "row_time_s", "stages", "start", "restarts", "verification",
+                "versions", "finished", "pid")  # fmt: skip
 _FAILED_KEYS = (*_IDENTITY, "status", "converged", "error", "traceback", "iterations",
                 "solve_time_s", "build_time_s", *_NUMBERS, "verification", "versions",
                 "finished", "pid")  # fmt: skip

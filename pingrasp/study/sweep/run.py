@@ -3,7 +3,11 @@
 Every row starts from the scenario's initial posture by the rule of
 :meth:`GraspProblem.solve`, independently of the other rows, with one solver
 configuration for all (the scenario's ``[solver]`` section or ``overrides``), so a
-row's result does not depend on the order, on ``jobs`` or on resuming.
+row's result does not depend on the order, on ``jobs`` or on resuming.  With
+``restarts`` R > 0 a row that does not converge from that start is solved again from
+up to R starts of a plan (:func:`restarted`: sampled approach, roll, stand-off and
+posture, seed :data:`RESTART_SEED`), the first that converges kept: still a function
+of the row alone.
 
 Resuming: a row whose file exists, parses, and carries the same ``settings_hash``
 (:mod:`.settings`) is not solved again.  Rows that *raised* (status ``"error"``) are
@@ -66,7 +70,7 @@ def solve_task(task: SweepTask, solver: Solver) -> SweepRow:
     """Solve one row, write it (and its result) atomically, return it; never raises Exception."""
     t0 = time.perf_counter()
     try:
-        result = solver.solve(task.scenario)
+        result, start, tried = restarted(task, solver, solver.solve(task.scenario))
         columns, result = quality_columns(result)
         pads = pad_angles(solver.hand(task.scenario), result.contact_links,
                           result.contact_coordinates)  # fmt: skip
@@ -81,7 +85,8 @@ def solve_task(task: SweepTask, solver: Solver) -> SweepRow:
             solver_success=result.solver_success,
             constraint_violation=result.constraint_violation, build_time_s=result.build_time,
             row_time_s=time.perf_counter() - t0, stages=result.info.get("stages", []),
-            verification=result.verification, versions=versions(), finished=now(),
+            start=start, restarts=tried, verification=result.verification, versions=versions(),
+            finished=now(),
             pid=os.getpid(),
         )  # fmt: skip
         if task.save_results:
@@ -92,6 +97,41 @@ def solve_task(task: SweepTask, solver: Solver) -> SweepRow:
         row = failed_row(task, f"{type(exc).__name__}: {exc}", traceback.format_exc())
     write_row(task.row_path, row)
     return row
+
+
+#: the seed of a sweep's sampled starts (start i of a row is the plan's attempt i of seed 0)
+RESTART_SEED = 0
+
+
+def restarted(task: SweepTask, solver: Solver, result):
+    """(result, start, tried): a row that did not converge from its scenario's start solved
+    again from up to ``task.restarts`` sampled starts, stopping at the first that converges.
+
+    Start i is a plan's attempt i (:func:`~pingrasp.study.plan.sampling.sample_start`,
+    the default start space, seed :data:`RESTART_SEED`), solved with the row's scenario
+    (its N, mode, objective, model): the first converged result and its start's index,
+    else the scenario-start result and None; ``tried`` summarises every sampled start
+    solved.  A row that converged, or a task without restarts, is returned as it is."""
+    if result.converged or task.restarts <= 0:
+        return result, None, []
+    from ..plan.sampling import StartSpace, sample_start  # the plan package imports this one
+
+    sc = task.scenario
+    prob = solver.problem(sc)
+    length = sc.make_object().characteristic_length
+    tried = []
+    for i in range(task.restarts):
+        start = sample_start(StartSpace(), RESTART_SEED, i, length=length, hand=prob.hand,
+                             synergies=prob.synergies, n_z=sc.n_z)  # fmt: skip
+        info = {"index": i, "seed": RESTART_SEED, "approach": start.approach.tolist(),
+                "roll": start.roll, "standoff": start.standoff}  # fmt: skip
+        again = solver.solve_from(sc, start, restart=info)
+        tried.append({"index": i, "status": again.status, "converged": bool(again.converged),
+                      "J1_m2": again.J1, "iterations": int(again.iterations),
+                      "solve_time_s": again.solve_time})  # fmt: skip
+        if again.converged:
+            return again, i, tried
+    return result, None, tried
 
 
 def simulation_columns(result):
@@ -130,9 +170,11 @@ def plan_tasks(
     overrides: dict,
     save_results: bool,
     simulate: bool = True,
+    restarts: int = 0,
 ) -> list[SweepTask]:
     """The sweep's tasks in sweep order: per grasp, per objective every n_z, then the full
-    model per objective."""
+    model per objective; ``restarts``: sampled starts a row that does not converge tries
+    (:func:`restarted`; part of the settings, hence the hash, when > 0)."""
     code = code_digest()
     tasks: list[SweepTask] = []
     for grasp in grasps:
@@ -153,12 +195,17 @@ def plan_tasks(
             settings = scenario_settings(sc)
             if simulate:  # a row solved without the physics check is not one with it
                 settings["simulation"] = True
+            if restarts > 0:
+                from ..plan.sampling import StartSpace
+
+                settings["restarts"] = {"starts": int(restarts), "seed": RESTART_SEED,
+                                        "space": StartSpace().to_dict()}  # fmt: skip
             tasks.append(SweepTask(
                 grasp=base.name, model=sc.model, n_z=sc.n_z, objective=sc.objective,
                 stem=row_stem(base.name, sc.model, sc.n_z, sc.objective), scenario=sc,
                 settings=settings, hash=settings_hash(settings), out_dir=str(out_dir),
                 save_results=bool(save_results), code=code, results_dir=str(results_dir),
-                simulate=bool(simulate),
+                simulate=bool(simulate), restarts=int(restarts),
             ))  # fmt: skip
     stems = [t.stem for t in tasks]
     if len(set(stems)) != len(stems):
@@ -226,6 +273,7 @@ def run_sweep(
     force: bool = False,
     simulate: bool = True,
     scheduler: str | None = None,
+    restarts: int = 0,
 ) -> list[SweepRow]:
     """Solve every grasp x n_z x objective (+ the full model), writing one row file per solve.
 
@@ -239,7 +287,9 @@ def run_sweep(
     ``out_dir/results``; e.g. a git-ignored folder, to keep the bulky NPZ files out of
     a committed ``out_dir``); ``scheduler``: a Dask scheduler's address (else
     ``$PINGRASP_SCHEDULER``), whose workers solve the rows and write them (``out_dir``
-    must be on a file system they share), or ``"local"`` (:mod:`~pingrasp.study.engine`).
+    must be on a file system they share), or ``"local"`` (:mod:`~pingrasp.study.engine`);
+    ``restarts``: a row that does not converge from its scenario's start tries up to
+    this many sampled starts, a plan's (:func:`restarted`; 0: none, the paper's sweeps).
     Returns the rows in sweep order; rows found on disk with the same settings are
     returned as they are (with ``resumed`` True) and not solved.
     Raises :class:`~pingrasp.study.sweep.lock.SweepBusy` at once when another sweep
@@ -269,7 +319,7 @@ def run_sweep(
             tasks = plan_tasks(
                 grasps, out_dir, results_dir, n_z_values=[int(k) for k in n_z_values],
                 objectives=tuple(objectives), include_full=include_full, overrides=overrides,
-                save_results=save_results, simulate=simulate,
+                save_results=save_results, simulate=simulate, restarts=int(restarts),
             )  # fmt: skip
             return solve_tasks(tasks, jobs=int(jobs), progress=progress, force=force,
                                scheduler=scheduler)  # fmt: skip
@@ -351,4 +401,13 @@ def solve_tasks(tasks: list[SweepTask], *, jobs: int, progress: bool, force: boo
     return [rows[t.stem] for t in tasks]
 
 
-__all__ = ["OBJECTIVES", "plan_tasks", "resumed_row", "run_sweep", "solve_task", "solve_tasks"]
+__all__ = [
+    "OBJECTIVES",
+    "RESTART_SEED",
+    "plan_tasks",
+    "restarted",
+    "resumed_row",
+    "run_sweep",
+    "solve_task",
+    "solve_tasks",
+]

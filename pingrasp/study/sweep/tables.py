@@ -155,12 +155,38 @@ def analysis_line(rows: list[SweepRow], grasp: str) -> str:
     )
 
 
+def restarts_line(rows: list[SweepRow], grasp: str) -> str:
+    """Which rows of a grasp's table tried sampled starts, and which start each kept."""
+    tried = [r for r in rows if r.grasp == grasp and r.restarts]
+    if not tried:
+        return ""
+
+    def name(r: SweepRow) -> str:
+        return ("full" if r.model == "full" else f"n_z = {r.n_z}") + (
+            f" ({OBJECTIVE_LABELS[r.objective]})" if len({x.objective for x in rows}) > 1 else ""
+        )
+
+    kept = [f"{name(r)} from start {r.start} ({len(r.restarts)} tried, row "
+            f"{r.row_time_s:.1f} s)" for r in tried if r.start is not None]  # fmt: skip
+    lost = [f"{name(r)} ({len(r.restarts)})" for r in tried if r.start is None]
+    out = ("Restarts: a row that did not converge from the scenario's start was solved "
+           "from sampled starts (a plan's, seed 0; its iterations and solve time are the "
+           "kept solve's, its row time includes every start).")  # fmt: skip
+    if kept:
+        out += " Converged from a sampled start: " + "; ".join(kept) + "."
+    if lost:
+        out += " No start converged: " + ", ".join(lost) + " (starts tried)."
+    return out
+
+
 def grasp_markdown(rows: list[SweepRow], grasp: str, heading: str = "#") -> str:
     paper = PAPER_TABLE_NAMES.get(grasp)
     title = f"{heading} {grasp}" + (f" (paper's {paper})" if paper else "")
     line = analysis_line(rows, grasp)
     line = f"{line}\n\n" if line else ""
-    return f"{title}\n\n{line}{markdown_table(rows, grasp)}\n\n{TABLE_NOTE}\n"
+    again = restarts_line(rows, grasp)
+    again = f"\n\n{again}" if again else ""
+    return f"{title}\n\n{line}{markdown_table(rows, grasp)}{again}\n\n{TABLE_NOTE}\n"
 
 
 def grasps_of(rows: list[SweepRow]) -> list[str]:
@@ -233,8 +259,12 @@ def sweep_summary(rows: list[SweepRow], meta: dict | None = None) -> dict:
         "counts": counts,
         "not_converged": [
             {"row": r.key, "status": r.status, "J1_m2": r.J1_m2,
-             "J2": r.J2, "error": r.error}
+             "J2": r.J2, "error": r.error, "starts_tried": len(r.restarts)}
             for r in rows if not r.converged
+        ],
+        "converged_from_sampled_start": [
+            {"row": r.key, "start": r.start, "starts_tried": len(r.restarts)}
+            for r in rows if r.converged and r.start is not None
         ],
         "ipopt_not_successful": [
             {"row": r.key, "status": r.status, "converged": bool(r.converged)}
