@@ -16,7 +16,10 @@ started from its scenario's initial posture by the same rule, docs/formulation.m
   non_penetration = "final"), n_z = 15 and the full model, both objectives (8 rows);
 * ``hold``: tripod, power (scenarios/power.toml: the cylinder with the palm), capsule and
   box with ``overrides={"grasp": "hold"}`` (pads, force closure by construction,
-  non-interpenetration), n_z = 15 ... 1 and the full model, J1+J2 (64 rows).
+  non-interpenetration), n_z = 15 ... 1 and the full model, J1+J2 (64 rows); a row
+  that does not converge from its scenario's start tries up to HOLD_RESTARTS = 16
+  sampled starts (a plan's, seed 0: ``run_sweep(restarts=...)``), the first that
+  converges kept (the table says which rows and which start).
 
 Every row carries its grasp analysis (force closure, epsilon L1 / L-infinity, GWS
 volume; mu = 0.5, 8 cone edges, torques divided by the object's characteristic
@@ -74,6 +77,8 @@ OBJ_LABEL = {"j1+j2": "J1+J2", "j1": "only J1"}
 PAPER_GRASPS = ("prismatic", "tripod")
 OBJECT_GRASPS = ("box", "capsule")
 HOLD_GRASPS = ("tripod", "power", "capsule", "box")
+#: sampled starts a hold row that does not converge from its scenario's start tries
+HOLD_RESTARTS = 16
 SWEEPS = {
     "paper": dict(
         grasps=PAPER_GRASPS,
@@ -96,6 +101,7 @@ SWEEPS = {
         grasps=("tripod", *(str(REPO / "scenarios" / f"{g}.toml") for g in HOLD_GRASPS[1:])),
         overrides={"grasp": "hold"},
         objectives=("j1+j2",),
+        restarts=HOLD_RESTARTS,
         title='grasps that hold (overrides grasp = "hold": contacts on the pads, force closure '
         "by construction, non-interpenetration at the final node): tripod, power (the "
         "prismatic grasp's cylinder with the palm, scenarios/power.toml), capsule, box",
@@ -505,9 +511,11 @@ def results_section(runs: dict, summaries: dict, diag: dict, notes: list[str]) -
         "the other rows (`GraspProblem.solve`: the 1-node grasp first, from no motion, then "
         "the N = 10 problem from it spread over the nodes; with the constraints on, the "
         "1-node grasp is itself solved without the planes first, then with them; "
-        "docs/formulation.md, 'How a solve starts'). Iterations and solve times are summed "
-        "over the stages. Row files and full results of the last run are in the git-ignored "
-        "`out/results/<sweep>/`.\n"
+        "docs/formulation.md, 'How a solve starts'); a hold row that does not converge from "
+        f"there is solved again from up to {HOLD_RESTARTS} sampled starts, the same for "
+        "every row, and keeps the first that converges (its table says which). Iterations "
+        "and solve times are summed over the stages. Row files and full results of the "
+        "last run are in the git-ignored `out/results/<sweep>/`.\n"
     ]
     if "paper" in runs:
         parts += ["## Comparison with the paper, row by row\n"]
@@ -613,6 +621,7 @@ def main(argv=None) -> int:
             overrides=cfg["overrides"],
             save_results=not args.no_results,
             force=args.force,
+            restarts=cfg.get("restarts", 0),
         )
         wall = time.perf_counter() - t0
         solved = sum(not r.resumed for r in rows)

@@ -86,26 +86,34 @@ def test_the_committed_tables_are_what_the_code_computes(name, santello_csv, tmp
 
 def test_the_committed_hold_rows_are_what_the_code_computes(santello_csv, tmp_path):
     """The hold sweep (64 rows, minutes) on a subset: the tripod with n_z = 15 and the full
-    model, each line compared with the committed table's line of the same n_z."""
+    model (converged from the scenario's start), and the power grasp with n_z = 15 (which
+    does not converge from its scenario's start and converges from the sweep's first
+    sampled start: the restarts), each line compared with the committed table's line of
+    the same n_z."""
     mr = _make_results()
     from pingrasp.study.sweep import make_tables, run_sweep
 
     cfg = mr.SWEEPS["hold"]
-    rows = run_sweep(
-        cfg["grasps"][:1], tmp_path / "sweep", n_z_values=(15,), objectives=cfg["objectives"],
-        synergy_file=santello_csv, jobs=2, progress=False, overrides=cfg["overrides"],
-        save_results=False,
-    )  # fmt: skip
-    make_tables(rows, tmp_path / "tables")
-    head, old = _table(REPO / "docs" / "results" / "hold" / "tripod.csv")
-    new_head, new = _table(tmp_path / "tables" / "tripod.csv")
-    assert new_head == head
-    committed = {line[0]: line for line in old}
-    assert [line[0] for line in new] == ["15", "full"]
-    for line in new:
-        diff = [
-            (h, x, y)
-            for h, x, y in zip(head, committed[line[0]], line, strict=True)
-            if not same_cell(x, y)
-        ]
-        assert not diff, f"docs/results/hold/tripod.csv n_z {line[0]}: {diff[:3]}"
+    subsets = [(cfg["grasps"][:1], True, "tripod", ["15", "full"]),
+               (cfg["grasps"][1:2], False, "power", ["15"])]  # fmt: skip
+    for grasps, full, name, lines in subsets:
+        rows = run_sweep(
+            grasps, tmp_path / name, n_z_values=(15,), objectives=cfg["objectives"],
+            include_full=full, synergy_file=santello_csv, jobs=2, progress=False,
+            overrides=cfg["overrides"], save_results=False, restarts=cfg["restarts"],
+        )  # fmt: skip
+        make_tables(rows, tmp_path / name / "tables")
+        head, old = _table(REPO / "docs" / "results" / "hold" / f"{name}.csv")
+        new_head, new = _table(tmp_path / name / "tables" / f"{name}.csv")
+        assert new_head == head
+        committed = {line[0]: line for line in old}
+        assert [line[0] for line in new] == lines
+        for line in new:
+            diff = [
+                (h, x, y)
+                for h, x, y in zip(head, committed[line[0]], line, strict=True)
+                if not same_cell(x, y)
+            ]
+            assert not diff, f"docs/results/hold/{name}.csv n_z {line[0]}: {diff[:3]}"
+        if name == "power":  # the row is the restart's: the scenario's start does not converge
+            assert rows[0].converged and rows[0].start == 0
