@@ -462,10 +462,10 @@ class _RestartSolver:
         from pingrasp.model.hand import Hand
 
         self.good, self.starts = set(good), []
-        self._prob = type("P", (), {"hand": Hand("hand"), "synergies": None})()
+        self.prob = type("P", (), {"hand": Hand("hand"), "synergies": None})()
 
     def problem(self, sc):
-        return self._prob
+        return self.prob
 
     def solve_from(self, sc, start, restart):
         self.starts.append((start, restart))
@@ -490,7 +490,7 @@ def test_restarts_stop_at_the_first_converged_sampled_start(tmp_path):
     assert [t["index"] for t in tried] == [0, 1, 2]
     assert [t["converged"] for t in tried] == [False, False, True]
     # start i is the plan's attempt i of seed RESTART_SEED (the default start space)
-    hand = solver._prob.hand
+    hand = solver.prob.hand
     length = task.scenario.make_object().characteristic_length
     for i, (s, info) in enumerate(solver.starts):
         plan = sample_start(StartSpace(), sweep_run.RESTART_SEED, i, length=length, hand=hand)
