@@ -588,6 +588,21 @@ def write_results_md(section: str) -> None:
     atomic_write_text(RESULTS_MD, text)
 
 
+def sweep(name: str, out_dir: Path, synergy_file: Path, *, jobs: int = 2, **options):
+    """Run sweep ``name`` of :data:`SWEEPS` as this script defines it (its grasps, n_z values,
+    objectives, overrides and restarts) into ``out_dir``: the one definition that this
+    script, docs/make_simulation.py and tests/test_committed_results.py run.
+    ``options``: further :func:`run_sweep` keywords (``progress``, ``save_results``,
+    ``force``, or ``n_z_values``, ``grasps`` and ``include_full`` for a subset)."""
+    cfg = SWEEPS[name]
+    keys = dict(grasps=cfg["grasps"], n_z_values=cfg.get("n_z_values", range(15, 0, -1)),
+                objectives=cfg.get("objectives", ("j1+j2", "j1")), overrides=cfg["overrides"],
+                restarts=cfg.get("restarts", 0))  # fmt: skip
+    keys.update(options)
+    grasps = keys.pop("grasps")
+    return run_sweep(grasps, out_dir, synergy_file=synergy_file, jobs=jobs, **keys)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
@@ -610,19 +625,8 @@ def main(argv=None) -> int:
     for name in args.sweeps:
         cfg = SWEEPS[name]
         t0 = time.perf_counter()
-        rows = run_sweep(
-            cfg["grasps"],
-            CACHE / name,
-            n_z_values=cfg.get("n_z_values", range(15, 0, -1)),
-            objectives=cfg.get("objectives", ("j1+j2", "j1")),
-            synergy_file=csv,
-            jobs=args.jobs,
-            progress=not args.no_progress,
-            overrides=cfg["overrides"],
-            save_results=not args.no_results,
-            force=args.force,
-            restarts=cfg.get("restarts", 0),
-        )
+        rows = sweep(name, CACHE / name, csv, jobs=args.jobs, progress=not args.no_progress,
+                     save_results=not args.no_results, force=args.force)  # fmt: skip
         wall = time.perf_counter() - t0
         solved = sum(not r.resumed for r in rows)
         meta = {"sweep": name, "overrides": cfg["overrides"], "wall_time_s": rows_span(rows),

@@ -4,7 +4,7 @@
                                    [--sensitivity]
 
 For each sweep of docs/make_results.py (the same grasps, n_z values, objectives and
-overrides), the sweep is run as make_results.py runs it (``run_sweep`` into the
+overrides, restarts), the sweep is run as make_results.py runs it (its ``sweep``, into the
 git-ignored out/results/<sweep>/: rows already there with the same settings are not
 solved again; docs/results/ is not touched), each row's iterations and J1 are
 compared with the committed docs/results/<sweep>/<grasp>.csv (so the simulated grasps
@@ -37,7 +37,6 @@ sys.path.insert(0, str(REPO))
 from pingrasp.result import GraspResult, atomic_write_text  # noqa: E402
 from pingrasp.sim import simulate  # noqa: E402
 from pingrasp.sim.check import DIRECTIONS  # noqa: E402
-from pingrasp.study.sweep import run_sweep  # noqa: E402
 
 CSV_OUT = DOCS / "results" / "simulation_baseline.csv"
 DOC = DOCS / "simulation.md"
@@ -251,13 +250,8 @@ def main(argv=None) -> int:
         return 2
     lines, results = [], []
     for name in args.sweeps:
-        cfg = mr.SWEEPS[name]
         t0 = time.perf_counter()
-        rows = run_sweep(
-            cfg["grasps"], CACHE / name, n_z_values=cfg.get("n_z_values", range(15, 0, -1)),
-            objectives=cfg.get("objectives", ("j1+j2", "j1")), synergy_file=synergies,
-            progress=False, overrides=cfg["overrides"], jobs=2,
-        )  # fmt: skip
+        rows = mr.sweep(name, CACHE / name, synergies, progress=False)  # make_results' sweep
         rows = [r for r in rows if not r.failed]
         mine = [simulate_row(name, r, CACHE / name / "results") for r in rows]
         results += [(name, GraspResult.load(CACHE / name / "results" / r.key)) for r in rows]

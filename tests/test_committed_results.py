@@ -64,14 +64,9 @@ def _table(path: Path) -> tuple[list[str], list[list[str]]]:
 @pytest.mark.parametrize("name", ["paper", "non_penetration", "objects"])
 def test_the_committed_tables_are_what_the_code_computes(name, santello_csv, tmp_path):
     mr = _make_results()
-    from pingrasp.study.sweep import make_tables, run_sweep
+    from pingrasp.study.sweep import make_tables
 
-    cfg = mr.SWEEPS[name]
-    rows = run_sweep(
-        cfg["grasps"], tmp_path / "sweep", n_z_values=cfg.get("n_z_values", range(15, 0, -1)),
-        synergy_file=santello_csv, jobs=2, progress=False, overrides=cfg["overrides"],
-        save_results=False,
-    )  # fmt: skip
+    rows = mr.sweep(name, tmp_path / "sweep", santello_csv, progress=False, save_results=False)
     make_tables(rows, tmp_path / "tables")
     committed = sorted((REPO / "docs" / "results" / name).glob("*.csv"))
     assert committed, f"no committed tables in docs/results/{name}"
@@ -91,17 +86,14 @@ def test_the_committed_hold_rows_are_what_the_code_computes(santello_csv, tmp_pa
     sampled start: the restarts), each line compared with the committed table's line of
     the same n_z."""
     mr = _make_results()
-    from pingrasp.study.sweep import make_tables, run_sweep
+    from pingrasp.study.sweep import make_tables
 
     cfg = mr.SWEEPS["hold"]
     subsets = [(cfg["grasps"][:1], True, "tripod", ["15", "full"]),
                (cfg["grasps"][1:2], False, "power", ["15"])]  # fmt: skip
     for grasps, full, name, lines in subsets:
-        rows = run_sweep(
-            grasps, tmp_path / name, n_z_values=(15,), objectives=cfg["objectives"],
-            include_full=full, synergy_file=santello_csv, jobs=2, progress=False,
-            overrides=cfg["overrides"], save_results=False, restarts=cfg["restarts"],
-        )  # fmt: skip
+        rows = mr.sweep("hold", tmp_path / name, santello_csv, grasps=grasps, n_z_values=(15,),
+                        include_full=full, progress=False, save_results=False)  # fmt: skip
         make_tables(rows, tmp_path / name / "tables")
         head, old = _table(REPO / "docs" / "results" / "hold" / f"{name}.csv")
         new_head, new = _table(tmp_path / name / "tables" / f"{name}.csv")
