@@ -31,8 +31,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 DOCS = Path(__file__).resolve().parent
 REPO = DOCS.parent
 sys.path.insert(0, str(REPO))
@@ -61,17 +59,10 @@ def dimension(n_z: int | None, n_joints: int, n_contacts: int) -> int:
     return 6 + (n_joints if n_z is None else n_z) - 3 * n_contacts
 
 
-def active_limits(result, hand) -> list[str]:
-    """The joints of the result's final posture within AT_LIMIT of a limit, as name=deg."""
-    lo, hi = hand.model.lowerPositionLimit[7:], hand.model.upperPositionLimit[7:]
-    q = np.asarray(result.q_final, dtype=float)[7:]
-    return [f"{name}={math.degrees(v):.1f}" for name, v, a, b in
-            zip(hand.joint_names, q, lo, hi, strict=True)
-            if v - a < AT_LIMIT or b - v < AT_LIMIT]  # fmt: skip
-
-
 def probe(k: int, jobs: int, out: Path) -> list[dict]:
     """One plan of k attempts per failed row; a row of the table per failed row."""
+    import make_results as mr  # beside this script: its active_limits, the sweeps' diagnosis
+
     from pingrasp.result import GraspResult
     from pingrasp.study.plan import plan_many
     from pingrasp.study.plan.index import grasp_stem
@@ -108,7 +99,10 @@ def probe(k: int, jobs: int, out: Path) -> list[dict]:
             "best_status": best["status"] if best else "none",
             "pad_angle_max_deg": pad,
             "pad_on_edge": bool(pad is not None and pad >= half - PAD_EDGE),
-            "joints_at_limits": " ".join(active_limits(result, hand)) if result else "",
+            "joints_at_limits": " ".join(
+                f"{name}={math.degrees(v):.1f}"
+                for name, _, v in mr.active_limits(result.q_final, hand, AT_LIMIT)
+            ) if result else "",
             "code_digest": digest,
         })  # fmt: skip
         print(f"{grasp:8s} n_z={rows[-1]['n_z']!s:4s} dim {rows[-1]['dimension']:3d}: "
