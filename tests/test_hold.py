@@ -274,6 +274,33 @@ def test_a_cold_hold_solve_has_one_stage_before_the_forces(held):
     assert names == ["without planes", "1 node"], names
 
 
+def test_the_closing_stage_alone_is_the_first_stage_of_a_cold_hold_solve():
+    # GraspProblem.closing_solution: the pads and the closure without planes and forces,
+    # the grasp a cold hold solve starts its planes from (and what the probe measures)
+    from pingrasp.analysis.verify import link_distances
+    from pingrasp.model.objects import Cylinder
+    from pingrasp.study.scenario import Scenario
+    from pingrasp.study.solver import Solver
+
+    sc = Scenario.load("tripod", grasp="hold", model="full", nodes=1)
+    prob, obj = Solver().problem(sc), sc.make_object()
+    q0 = sc.initial_configuration(prob.hand, prob.synergies)
+    alone = prob.closing_solution(obj, q0).result
+    assert alone.converged and alone.info["non_penetration"] == "off"
+    assert np.all(alone.x[prob.x_layout.indices("forces")] == 0.0)  # forces off
+    hold = alone.info["hold"]
+    for angle, half in zip(hold["pad_angle_deg"], hold["pad_half_angle_deg"], strict=True):
+        assert angle <= half + 1e-6  # the pads stay on
+    whole = prob.solution(obj, q0).result
+    first = whole.info["stages"][0]
+    assert first["stage"] == "without planes"
+    assert first["J1_m2"] == alone.J1 and first["iterations"] == alone.iterations
+    # nothing keeps the hand out of the object there; the whole solve does
+    assert min(link_distances(prob.hand, whole.q_final, obj).values()) >= -1e-5
+    with pytest.raises(ScenarioError, match="built for a sphere"):
+        prob.closing_solution(Cylinder(radius=0.02, length=0.1), q0)
+
+
 def test_the_force_budget_is_the_grip_the_physics_check_applies():
     # the synthesis counts on at most the total normal force the simulated hand squeezes
     # with (docs/formulation.md, "Hold"): the two constants must not drift apart

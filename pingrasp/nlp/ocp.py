@@ -175,10 +175,7 @@ class ReachOCP:
               non_penetration=None) -> GraspResult:  # fmt: skip
         """Solve for one object and q_0; ``objective`` is accepted for the Solver's call
         and must be the kinematic one's (J1 + J2: it starts the OCP)."""
-        if not isinstance(obj, self.object_type):
-            raise ScenarioError(
-                f"this problem was built for a {self.object_type.kind}, got a {obj.kind}"
-            )
+        self.kinematic.check_object(obj)
         sel = self.kinematic.selection(n_z, Objective.J1_J2, non_penetration)
         q0 = self.kinematic.check_q0(q0)
         stages, how = [], "given"

@@ -473,6 +473,13 @@ class GraspProblem:
             raise ScenarioError("n_z was given but this is the full-joint model")
         return Selection(n_z, objective, mode, self.hold is not None)
 
+    def check_object(self, obj: GraspObject) -> None:
+        """ScenarioError unless ``obj`` is of the object type this problem was built for."""
+        if not isinstance(obj, self.object_type):
+            raise ScenarioError(
+                f"this problem was built for a {self.object_type.kind}, got a {obj.kind}"
+            )
+
     def check_q0(self, q0: np.ndarray) -> np.ndarray:
         """q_0 as a float vector of nq entries, finite and within the joint limits."""
         q0 = np.asarray(q0, dtype=float).ravel()
@@ -547,10 +554,7 @@ class GraspProblem:
         ``info["start"]`` says how the last one started ("1 node", "cold",
         "given", "restart").
         """
-        if not isinstance(obj, self.object_type):
-            raise ScenarioError(
-                f"this problem was built for a {self.object_type.kind}, got a {obj.kind}"
-            )
+        self.check_object(obj)
         sel = self.selection(n_z, objective, non_penetration)
         q0 = self.check_q0(q0)
         if x0 is not None:
@@ -608,18 +612,34 @@ class GraspProblem:
             # the 1-node grasp did not converge: a cold start (its time still counts)
         # a cold start with the planes first closes the grasp without them (a hold
         # problem: without the forces too), then starts the planes from that grasp
-        x0 = start.cold_start(self, obj, q0, planes=self.closing is None)
         if sel.planes is not Planes.OFF:
-            pre = self._run(obj, q0, x0, Selection(sel.n_z, sel.objective, Planes.OFF, False),
-                            "cold", ())  # fmt: skip
+            pre = self.closing_solution(obj, q0, n_z=sel.n_z, objective=sel.objective)
             r = pre.result
             x0 = r.x.copy()
             start.guess_planes(self, x0, obj, r.trajectory)
             stages.append(dict(r.summary(), stage="without planes"))
             stats += pre.stats
+        else:
+            x0 = start.cold_start(self, obj, q0, planes=self.closing is None)
         if self.hold is not None:
             start.guess_forces(self, x0, self.parameters(obj, q0, sel.objective))
         return self._run(obj, q0, x0, sel, "cold", stages, stats)
+
+    def closing_solution(self, obj: GraspObject, q0: np.ndarray, *, n_z: int | None = None,
+                         objective: str | None = None) -> Solution:  # fmt: skip
+        """The first stage of a cold start alone: the grasp without the planes (and, in a
+        hold problem, without the forces; the pads stay), from no motion.
+
+        What a solve with non-interpenetration starts its planes from (:meth:`solution`);
+        on its own it says whether the contacts close on their pads at all, and where
+        the hand then lies inside the object (``docs/make_hold_probe.py``).
+        """
+        self.check_object(obj)
+        sel = self.selection(n_z, objective, Planes.FINAL if self.hold is not None else None)
+        sel = Selection(sel.n_z, sel.objective, Planes.OFF, False)
+        q0 = self.check_q0(q0)
+        x0 = start.cold_start(self, obj, q0, planes=self.closing is None)
+        return self._run(obj, q0, x0, sel, "cold", ())
 
     def _run(self, obj, q0, x0, sel: Selection, how: str, stages, stats=(), multipliers=None):
         """One IPOPT solve from x0; ``stages``/``stats``: those of the solves before it.
