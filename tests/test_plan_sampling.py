@@ -27,6 +27,11 @@ def test_a_start_depends_on_the_seed_and_its_index_only(hand):
     # the pose drawn alone (what a failed row records) is the start's
     _, u, roll, standoff = draw_pose(space, 7, 3, 0.03)
     assert np.array_equal(u, a.approach) and roll == a.roll and standoff == a.standoff
+    # and what a result's info records of it (a plan's attempt, a sweep's restart)
+    pose = a.pose()
+    assert list(pose) == ["approach", "roll", "standoff"]
+    assert pose["approach"] == a.approach.tolist() and pose["roll"] == a.roll
+    assert pose["standoff"] == a.standoff and isinstance(pose["approach"], list)
 
 
 def test_approaches_lie_in_the_cap_and_fill_it():

@@ -512,3 +512,13 @@ def test_restarts_keep_the_scenario_start_unless_a_start_converges(tmp_path):
     # restarts are part of a row's settings: a sweep with them does not resume one without
     assert "restarts" not in none.settings and none.hash != task.hash
     assert task.settings["restarts"]["starts"] == 3
+
+
+def test_a_row_stem_parses_back_into_its_parts():
+    from pingrasp.study.sweep import parse_row_stem, row_stem
+
+    for parts in [("tripod", "synergy", 5, "j1+j2"), ("power", "full", None, "j1")]:
+        assert parse_row_stem(row_stem(*parts)) == parts
+    for bad in ["tripod__synergy__5__j1", "tripod__synergy__nz5", "notes"]:
+        with pytest.raises(ValueError, match="not a sweep row's name"):
+            parse_row_stem(bad)

@@ -70,9 +70,7 @@ def solve_start(task: AttemptTask, solver: Solver):
     obj = sc.make_object()
     start = sample_start(task.space, task.seed, task.index, length=obj.characteristic_length,
                          hand=prob.hand, synergies=prob.synergies, n_z=sc.n_z)  # fmt: skip
-    plan_info = {"id": task.id, "index": task.index, "seed": task.seed,
-                 "approach": start.approach.tolist(), "roll": start.roll,
-                 "standoff": start.standoff}  # fmt: skip
+    plan_info = {"id": task.id, "index": task.index, "seed": task.seed, **start.pose()}
     return solver.solve_from(sc, start, plan=plan_info), start
 
 

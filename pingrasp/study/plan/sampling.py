@@ -88,6 +88,10 @@ class Start:
     standoff: float
     posture: np.ndarray = field(repr=False)
 
+    def pose(self) -> dict:
+        """The wrist's part as a result's info records it: approach, roll, standoff."""
+        return {"approach": self.approach.tolist(), "roll": self.roll, "standoff": self.standoff}
+
 
 def cap_direction(rng: np.random.Generator, axis, half_angle_deg: float) -> np.ndarray:
     """A unit vector uniform over the cap of ``half_angle_deg`` around ``axis``."""

@@ -42,7 +42,16 @@ from ..provenance import code_digest
 from .lock import SweepBusy, sweep_lock
 from .paper import PAPER_TABLE_NAMES, PAPER_TABLES, paper_converged
 from .plot import objectives_plot
-from .rows import OBJECTIVES, ROW_FORMAT, SweepRow, SweepTask, read_row, row_stem, write_row
+from .rows import (
+    OBJECTIVES,
+    ROW_FORMAT,
+    SweepRow,
+    SweepTask,
+    parse_row_stem,
+    read_row,
+    row_stem,
+    write_row,
+)
 from .run import run_sweep
 from .settings import scenario_settings, settings_hash
 from .tables import grasp_markdown, make_tables, stale_tables, sweep_summary, total_build_time
@@ -64,6 +73,7 @@ __all__ = [
     "objectives_plot",
     "paper_converged",
     "read_row",
+    "parse_row_stem",
     "row_stem",
     "run_sweep",
     "scenario_settings",

@@ -35,6 +35,16 @@ def row_stem(grasp: str, model: str, n_z: int | None, objective: str) -> str:
     return f"{grasp}__{model}__nz{nz}__{objective}"
 
 
+def parse_row_stem(stem: str) -> tuple[str, str, int | None, str]:
+    """(grasp, model, n_z or None, objective) of a :func:`row_stem`; ValueError if it is none."""
+    parts = stem.split("__")
+    if len(parts) != 4 or not parts[2].startswith("nz"):
+        raise ValueError(f"{stem!r} is not a sweep row's name (<grasp>__<model>__nz<k>__<obj>)")
+    grasp, model, nz, objective = parts
+    nz = nz.removeprefix("nz")
+    return grasp, model, None if nz == "full" else int(nz), objective
+
+
 @dataclass(frozen=True, eq=False)
 class SweepTask:
     """One solve of a sweep: the scenario and where its row (and result) go.

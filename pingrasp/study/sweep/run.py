@@ -123,9 +123,8 @@ def restarted(task: SweepTask, solver: Solver, result):
     for i in range(task.restarts):
         start = sample_start(StartSpace(), RESTART_SEED, i, length=length, hand=prob.hand,
                              synergies=prob.synergies, n_z=sc.n_z)  # fmt: skip
-        info = {"index": i, "seed": RESTART_SEED, "approach": start.approach.tolist(),
-                "roll": start.roll, "standoff": start.standoff}  # fmt: skip
-        again = solver.solve_from(sc, start, restart=info)
+        again = solver.solve_from(sc, start, restart={"index": i, "seed": RESTART_SEED,
+                                                      **start.pose()})  # fmt: skip
         tried.append({"index": i, "status": again.status, "converged": bool(again.converged),
                       "J1_m2": again.J1, "iterations": int(again.iterations),
                       "solve_time_s": again.solve_time})  # fmt: skip
