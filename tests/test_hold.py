@@ -274,7 +274,7 @@ def test_a_cold_hold_solve_has_one_stage_before_the_forces(held):
     assert names == ["without planes", "1 node"], names
 
 
-def test_the_closing_stage_alone_is_the_first_stage_of_a_cold_hold_solve():
+def test_the_stages_before_the_forces_are_those_of_a_cold_hold_solve():
     # GraspProblem.closing_solution: the pads and the closure without planes and forces,
     # the grasp a cold hold solve starts its planes from (and what the probe measures)
     from pingrasp.analysis.verify import link_distances
@@ -299,6 +299,16 @@ def test_the_closing_stage_alone_is_the_first_stage_of_a_cold_hold_solve():
     assert min(link_distances(prob.hand, whole.q_final, obj).values()) >= -1e-5
     with pytest.raises(ScenarioError, match="built for a sphere"):
         prob.closing_solution(Cylinder(radius=0.02, length=0.1), q0)
+    # then the planes from that grasp, the forces still off: the start of the forces' stage
+    unforced = prob.unforced_solution(obj, q0).result
+    assert unforced.converged and unforced.info["non_penetration"] == "final"
+    assert np.all(unforced.x[prob.x_layout.indices("forces")] == 0.0)
+    assert [st["stage"] for st in unforced.info["stages"]] == ["without planes"]
+    assert unforced.info["stages"][0]["J1_m2"] == alone.J1
+    assert min(link_distances(prob.hand, unforced.q_final, obj).values()) >= -1e-5
+    touch = Solver().problem(Scenario.load("tripod", model="full", nodes=1))
+    with pytest.raises(ScenarioError, match="stage of a hold problem"):
+        touch.unforced_solution(obj, q0)
 
 
 def test_the_force_budget_is_the_grip_the_physics_check_applies():
