@@ -1,23 +1,38 @@
 """Probe the hold rows the sweep does not converge: many starts each, and what binds.
 
     python docs/make_hold_probe.py [--grasps K] [--jobs J]
-    # writes docs/results/hold/probe.csv and probe.md (~10 min with K = 16, J = 2)
+    # writes docs/results/hold/probe.csv and probe.md (~15 min with K = 16, J = 2)
 
-The hold sweep (docs/results/hold) solves each row from one start, the scenario's.
-A row that fails there may fail from that start only.  For every row of the committed
-sweep that did not converge and has n_z >= 3 (the rows issue 15 asks for), this runs
-a plan of K starts (``pingrasp.plan``: approach directions, wrist roll, stand-off and
-posture sampled from seed 0, N = 1, hold mode) and reports how many converged, the
-smallest J1 over the K attempts, which constraints are active in that best attempt (the
-joints within 0.1 degree of a limit, the largest pad angle against its half-angle), and
-the count of equations against unknowns of a closed smooth contact set:
+The hold sweep (docs/results/hold) solves each row from its scenario's start and up to
+16 sampled ones.  For every row of the committed sweep that did not converge and has
+n_z >= 3 (the rows issue 15 asks for), this runs a plan of K other starts
+(``pingrasp.plan``: approach directions, wrist roll, stand-off and posture sampled from
+seed 0, N = 1, hold mode) and reports how many converged, the smallest J1 over the K
+attempts and which constraints are active in that best attempt (the joints within 0.1
+degree of a limit, the largest pad angle against its half-angle).
 
-    unknowns  6 (wrist) + n_z (amplitudes) + 2 n_c (a contact point on each surface)
-    equations 3 n_c (J1 = 0: the points coincide) + 2 n_c (J2 = 0: the normals oppose)
+Then it takes the rows apart, from the same K starts:
 
-so the grasps of a row form a set of dimension 6 + n_z - 3 n_c before any inequality
-(joint limits, pads, non-interpenetration, force closure) cuts it: a finite set of
-points at n_z = 3 for three contacts, none generically for four contacts below n_z = 6.
+* *pads close*: the hold problem's first stage alone
+  (:meth:`~pingrasp.nlp.problem.GraspProblem.closing_solution`: the contacts on their
+  pads, J1 and J2, no separating planes, no forces): how many converge, and at those
+  grasps the links of the hand that lie inside the object (coal, deeper than 1 mm in at
+  least half of them, with their median depth);
+* *pads and planes*: the first two stages, the forces still off
+  (:meth:`~pingrasp.nlp.problem.GraspProblem.unforced_solution`): how many converge, and
+  how many of those grasps are in force closure (the grasp analysis);
+* *touch with planes*: the row's problem without pads and forces (``grasp = "touch"``,
+  non-interpenetration at the final node): how many converge, and the median of their
+  largest pad angle;
+* *light*: the hold problem from the row's scenario start against a hundredth of its
+  disturbances (whether the forces' size binds, or force closure itself).
+
+The equations do not bound the rows: a closed tangential contact of a digit with a
+smooth object is one equation (the digit's surface point on the object: J1's residual
+vanishes on a surface, a codimension-1 set) plus two (J2: the normals oppose) against
+the point's two coordinates on the digit, one net equation per contact, so the grasps of
+a row form a set of dimension 6 + n_z - n_c (the column *dim*) before any inequality
+(joint limits, pads, non-interpenetration, forces) cuts it.
 """
 
 from __future__ import annotations
@@ -29,6 +44,7 @@ import math
 import os
 import sys
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 DOCS = Path(__file__).resolve().parent
@@ -44,19 +60,84 @@ PAD_EDGE = 0.01  # degrees: a pad angle this close to its half-angle is on the p
 
 def failed_rows(least_nz: int = 3) -> list[tuple[str, int | None]]:
     """(grasp, n_z or None for the full model) of each committed hold row that did not converge."""
+    from pingrasp.study.sweep import parse_row_stem
+
     summary = json.loads((HOLD / "summary.json").read_text())
     rows = []
     for r in summary["not_converged"]:
-        grasp, model, nz, _objective = r["row"].split("__")
-        n = None if model == "full" else int(nz.removeprefix("nz"))
+        grasp, _model, n, _objective = parse_row_stem(r["row"])
         if n is None or n >= least_nz:
             rows.append((grasp, n))
     return rows
 
 
 def dimension(n_z: int | None, n_joints: int, n_contacts: int) -> int:
-    """6 + n_z - 3 n_c: the dimension of the closed, tangent contact sets before inequalities."""
-    return 6 + (n_joints if n_z is None else n_z) - 3 * n_contacts
+    """6 + n_z - n_c: the dimension of the closed, tangent contact sets before inequalities."""
+    return 6 + (n_joints if n_z is None else n_z) - n_contacts
+
+
+INSIDE = 1e-3  # m: a link deeper in the object than this is inside it
+LIGHT = 0.01  # the light disturbances' share of the row's (the object's mass x 0.01)
+
+
+def taken_apart(sc, k: int) -> dict:
+    """The stages before the forces and the touch problem with planes from the plan's k starts
+    (``sc``: the plan's scenario of the row, :func:`~pingrasp.study.plan.settings.load_plan`)."""
+    import statistics
+
+    from pingrasp.analysis.grasp import analyse_result
+    from pingrasp.analysis.pads import pad_angles
+    from pingrasp.analysis.verify import link_distances
+    from pingrasp.study.approach import approach_wrist
+    from pingrasp.study.plan.sampling import StartSpace, sample_start
+    from pingrasp.study.solver import Solver
+
+    solver = Solver()
+    prob, obj = solver.problem(sc), sc.make_object()
+    touch = sc.replace(grasp="touch", non_penetration="final")
+    best, depths, touched, unforced = math.inf, [], [], []  # depths: {link: [m]} per grasp
+    for i in range(k):
+        start = sample_start(StartSpace(), 0, i, length=obj.characteristic_length,
+                             hand=prob.hand, synergies=prob.synergies, n_z=sc.n_z)  # fmt: skip
+        wrist = approach_wrist(prob.hand, start.posture, sc.contacts, obj, start.approach,
+                               start.roll, start.standoff)  # fmt: skip
+        q0 = prob.hand.configuration(start.posture, wrist)
+        first = prob.closing_solution(obj, q0, n_z=sc.n_z, objective=sc.objective).result
+        both = prob.unforced_solution(obj, q0, n_z=sc.n_z, objective=sc.objective).result
+        if both.converged:
+            unforced.append(analyse_result(both, compute_linf=False)["force_closure"])
+        best = min(best, first.J1)
+        if first.converged:
+            dist = link_distances(prob.hand, first.q_final, obj)
+            depths.append({link: max(0.0, -d) for link, d in dist.items() if math.isfinite(d)})
+        other = solver.solve_from(touch, start)
+        if other.converged:
+            touched.append(pad_angles(prob.hand, other.contact_links,
+                                      other.contact_coordinates)["max_deg"])  # fmt: skip
+    # the forces' share: the hold problem against disturbances LIGHT times the row's
+    light = replace(sc.hold, mass=sc.hold.mass * LIGHT)
+    feather = solver.solve(sc.replace(hold=light))
+    n = len(depths)
+    inside = {
+        link: statistics.median(d[link] for d in depths) for link in (depths[0] if n else {})
+        if 2 * sum(d[link] > INSIDE for d in depths) >= n
+    }  # fmt: skip
+    return {
+        "pads_close": n,
+        "pads_best_J1_m2": best,
+        "pads_max_depth_mm": (
+            1e3 * statistics.median(max(d.values()) for d in depths) if n else None
+        ),  # fmt: skip
+        "inside_links": " ".join(
+            f"{link}={1e3 * d:.0f}" for link, d in sorted(inside.items(), key=lambda kv: -kv[1])
+        ),  # fmt: skip
+        "unforced_converged": len(unforced),
+        "unforced_force_closure": sum(unforced),
+        "light_converged": bool(feather.converged),
+        "light_J1_m2": feather.J1,
+        "touch_planes_converged": len(touched),
+        "touch_planes_pad_angle_deg": statistics.median(touched) if touched else None,
+    }
 
 
 def probe(k: int, jobs: int, out: Path) -> list[dict]:
@@ -66,6 +147,7 @@ def probe(k: int, jobs: int, out: Path) -> list[dict]:
     from pingrasp.result import GraspResult
     from pingrasp.study.plan import plan_many
     from pingrasp.study.plan.index import grasp_stem
+    from pingrasp.study.plan.settings import load_plan
     from pingrasp.study.provenance import code_digest
     from pingrasp.study.scenario import Scenario
 
@@ -103,12 +185,14 @@ def probe(k: int, jobs: int, out: Path) -> list[dict]:
                 f"{name}={math.degrees(v):.1f}"
                 for name, _, v in mr.active_limits(result.q_final, hand, AT_LIMIT)
             ) if result else "",
+            **taken_apart(load_plan(sc)[0], k),
             "code_digest": digest,
         })  # fmt: skip
-        print(f"{grasp:8s} n_z={rows[-1]['n_z']!s:4s} dim {rows[-1]['dimension']:3d}: "
-              f"{rows[-1]['converged']} of {rows[-1]['attempts']} converged, best J1 "
-              f"{rows[-1]['best_J1_m2']:.2e}, at limits: {rows[-1]['joints_at_limits']}",
-              flush=True)  # fmt: skip
+        r = rows[-1]
+        print(f"{grasp:8s} n_z={r['n_z']!s:4s} dim {r['dimension']:3d}: {r['converged']} of "
+              f"{r['attempts']} converged, best J1 {r['best_J1_m2']:.2e}; pads close "
+              f"{r['pads_close']}, inside: {r['inside_links'] or '-'}; touch with planes "
+              f"{r['touch_planes_converged']}", flush=True)  # fmt: skip
     return rows
 
 
@@ -117,20 +201,42 @@ def markdown(rows: list[dict], k: int) -> str:
     lines = [
         "# Hold rows that do not converge, probed from many starts\n",
         f"Made by `python docs/make_hold_probe.py --grasps {k}` (code digest "
-        f"`{rows[0]['code_digest'][:12]}`). Each failed hold row with n_z >= 3: a plan of "
-        f"{k} sampled starts (seed 0, N = 1); *dim* = 6 + n_z - 3 n_c, the dimension of "
-        "the closed tangent contact sets before any inequality; the best attempt's "
-        "joints within 0.1 deg of a limit and its largest pad angle.\n",
-        "| grasp | n_z | contacts | dim | converged | best J1 [m^2] | best J2 | "
-        "largest pad angle [deg] | joints at a limit in the best attempt [deg] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        f"`{rows[0]['code_digest'][:12]}`). Each failed hold row with n_z >= 3, from {k} "
+        "sampled starts (seed 0, N = 1): *hold* the hold problem (a plan), with the best "
+        "attempt's J1, largest pad angle and joints within 0.1 deg of a limit; *pads close* "
+        "its first stage alone (contacts on the pads, no planes, no forces: "
+        "`GraspProblem.closing_solution`), with the median over those grasps of the deepest "
+        "hand link in the object and the links deeper than 1 mm in at least half of them "
+        "(median depth [mm]); *pads and planes* the first two stages, the forces still off "
+        "(`GraspProblem.unforced_solution`), and how many of those grasps are in force closure "
+        "(the analysis, mu 0.5, 8 edges); *touch with planes* the row without pads and forces "
+        '(grasp = "touch", non-interpenetration at the final node), with the median over '
+        "its converged grasps of the largest pad angle; *light* the hold problem from the "
+        "row's scenario start (N = 1) against disturbances of a hundredth of the weight. "
+        "*dim* = 6 + n_z - n_c, "
+        "the dimension of the closed tangent contact sets before any inequality (one net "
+        "equation per contact; docs/formulation.md).\n",
+        "| grasp | n_z | dim | hold: converged | hold: best J1 [m^2] | hold: largest pad "
+        "angle [deg] | hold: joints at a limit [deg] | pads close | pads: best J1 [m^2] | "
+        "pads: deepest link [mm] | pads: links inside the object [mm] | pads and planes: converged "
+        "| pads and planes: in force closure | touch with planes: "
+        "converged | touch with planes: largest pad angle [deg] | light: J1 [m^2] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         pad = "" if r["pad_angle_max_deg"] is None else f"{r['pad_angle_max_deg']:.1f}"
         pad += " (edge)" if r["pad_on_edge"] else ""
-        lines.append(f"| {r['grasp']} | {r['n_z']} | {r['contacts']} | {r['dimension']} | "
-                     f"{r['converged']} of {r['attempts']} | {r['best_J1_m2']:.2e} | "
-                     f"{r['best_J2']:.2e} | {pad} | {r['joints_at_limits'] or '-'} |")  # fmt: skip
+        depth = "-" if r["pads_max_depth_mm"] is None else f"{r['pads_max_depth_mm']:.1f}"
+        angle = r["touch_planes_pad_angle_deg"]
+        touch_pad = "-" if angle is None else f"{angle:.0f}"
+        light = " (converged)" if r["light_converged"] else ""
+        lines.append(f"| {r['grasp']} | {r['n_z']} | {r['dimension']} | "
+                     f"{r['converged']} of {r['attempts']} | {r['best_J1_m2']:.2e} | {pad} | "
+                     f"{r['joints_at_limits'] or '-'} | {r['pads_close']} of {k} | "
+                     f"{r['pads_best_J1_m2']:.1e} | {depth} | {r['inside_links'] or '-'} | "
+                     f"{r['unforced_converged']} of {k} | {r['unforced_force_closure']} | "
+                     f"{r['touch_planes_converged']} of {k} | {touch_pad} | "
+                     f"{r['light_J1_m2']:.1e}{light} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
