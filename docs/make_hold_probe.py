@@ -76,18 +76,17 @@ def dimension(n_z: int | None, n_joints: int, n_contacts: int) -> int:
     return 6 + (n_joints if n_z is None else n_z) - n_contacts
 
 
-INSIDE = 1e-3  # m: a link deeper in the object than this is inside it
 LIGHT = 0.01  # the light disturbances' share of the row's (the object's mass x 0.01)
 
 
 def taken_apart(sc, k: int) -> dict:
-    """The stages before the forces and the touch problem with planes from the plan's k starts
-    (``sc``: the plan's scenario of the row, :func:`~pingrasp.study.plan.settings.load_plan`)."""
+    """The stages before the forces and the touch problem with planes from the plan's k
+    starts (``sc``: the plan's scenario of the row,
+    :func:`~pingrasp.study.plan.settings.load_plan`)."""
     import statistics
 
-    from pingrasp.analysis.grasp import analyse_result
+    from pingrasp.analysis.binding import INSIDE, KINDS, what_binds
     from pingrasp.analysis.pads import pad_angles
-    from pingrasp.analysis.verify import link_distances
     from pingrasp.study.approach import approach_wrist
     from pingrasp.study.plan.sampling import StartSpace, sample_start
     from pingrasp.study.solver import Solver
@@ -95,21 +94,14 @@ def taken_apart(sc, k: int) -> dict:
     solver = Solver()
     prob, obj = solver.problem(sc), sc.make_object()
     touch = sc.replace(grasp="touch", non_penetration="final")
-    best, depths, touched, unforced = math.inf, [], [], []  # depths: {link: [m]} per grasp
+    stages, touched = [], []
     for i in range(k):
         start = sample_start(StartSpace(), 0, i, length=obj.characteristic_length,
                              hand=prob.hand, synergies=prob.synergies, n_z=sc.n_z)  # fmt: skip
         wrist = approach_wrist(prob.hand, start.posture, sc.contacts, obj, start.approach,
                                start.roll, start.standoff)  # fmt: skip
         q0 = prob.hand.configuration(start.posture, wrist)
-        first = prob.closing_solution(obj, q0, n_z=sc.n_z, objective=sc.objective).result
-        both = prob.unforced_solution(obj, q0, n_z=sc.n_z, objective=sc.objective).result
-        if both.converged:
-            unforced.append(analyse_result(both, compute_linf=False)["force_closure"])
-        best = min(best, first.J1)
-        if first.converged:
-            dist = link_distances(prob.hand, first.q_final, obj)
-            depths.append({link: max(0.0, -d) for link, d in dist.items() if math.isfinite(d)})
+        stages.append(what_binds(prob, obj, q0, n_z=sc.n_z, objective=sc.objective))
         other = solver.solve_from(touch, start)
         if other.converged:
             touched.append(pad_angles(prob.hand, other.contact_links,
@@ -117,22 +109,32 @@ def taken_apart(sc, k: int) -> dict:
     # the forces' share: the hold problem against disturbances LIGHT times the row's
     light = replace(sc.hold, mass=sc.hold.mass * LIGHT)
     feather = solver.solve(sc.replace(hold=light))
-    n = len(depths)
+    closed = [b for b in stages if b.closing_converged]
+    unforced = [b for b in stages if b.unforced_converged]
+    n = len(closed)
+    links = {link for b in closed for link in b.depths}
     inside = {
-        link: statistics.median(d[link] for d in depths) for link in (depths[0] if n else {})
-        if 2 * sum(d[link] > INSIDE for d in depths) >= n
+        link: statistics.median(b.depths.get(link, 0.0) for b in closed) for link in links
+        if 2 * sum(b.depths.get(link, 0.0) > INSIDE for b in closed) >= n
     }  # fmt: skip
     return {
         "pads_close": n,
-        "pads_best_J1_m2": best,
+        "pads_best_J1_m2": min(b.closing_J1_m2 for b in stages),
         "pads_max_depth_mm": (
-            1e3 * statistics.median(max(d.values()) for d in depths) if n else None
+            1e3 * statistics.median(max(b.depths.values(), default=0.0) for b in closed)
+            if n
+            else None
         ),  # fmt: skip
         "inside_links": " ".join(
             f"{link}={1e3 * d:.0f}" for link, d in sorted(inside.items(), key=lambda kv: -kv[1])
         ),  # fmt: skip
         "unforced_converged": len(unforced),
-        "unforced_force_closure": sum(unforced),
+        "unforced_force_closure": sum(bool(b.force_closure) for b in unforced),
+        "binding": " ".join(
+            f"{kind}={sum(b.kind == kind for b in stages)}"
+            for kind in KINDS
+            if any(b.kind == kind for b in stages)
+        ),  # fmt: skip
         "light_converged": bool(feather.converged),
         "light_J1_m2": feather.J1,
         "touch_planes_converged": len(touched),

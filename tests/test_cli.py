@@ -707,6 +707,25 @@ def test_solve_hold(capsys, tmp_path):
     assert (tmp_path / "tripod_full_all_j1+j2_hold.json").is_file()
 
 
+def test_a_failed_hold_solve_says_which_inequality_stops_it(capsys, tmp_path, with_santello):
+    from pingrasp.result import GraspResult
+
+    # tripod n_z = 5 fails in hold mode (docs/results/hold/probe.md): the pads close, with
+    # the little finger inside the sphere, and not with the planes
+    argv = ["solve", "tripod", "--hold", "--synergies", "5", "--out", str(tmp_path)]
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert "pingrasp: the solve did not converge" in err
+    assert "pingrasp: why: the contacts close on their pads, but not with the hand kept out" in err
+    assert "little_distal" in err
+    saved = GraspResult.load(tmp_path / "tripod_synergy_5_j1+j2_hold.json")
+    assert saved.info["binding"]["kind"] == "non-interpenetration"
+    # a converged hold grasp is not taken apart
+    assert main(["solve", "tripod", "--hold", "--full", "--out", str(tmp_path)]) == 0
+    assert "why:" not in capsys.readouterr().err
+    assert "binding" not in GraspResult.load(tmp_path / "tripod_full_all_j1+j2_hold.json").info
+
+
 def test_solve_hold_simulate(capsys, tmp_path):
     from pingrasp.result import GraspResult
 

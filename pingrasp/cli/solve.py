@@ -54,6 +54,7 @@ def run(args) -> int:
         print(f"object: {sc.make_object().describe()}")
     result = solver.solve(sc)
     print(format_summary(result, sc.name))
+    why = binding(solver, sc, result)
     held = None
     if getattr(args, "simulate", False):
         result, held = simulated(result, sc.name)
@@ -65,12 +66,31 @@ def run(args) -> int:
         print(f"wrote {written or path} ({what})")
     if not result.converged:
         print(f"pingrasp: {not_converged(result)}", file=sys.stderr)
+        if why is not None:
+            print(f"pingrasp: why: {why.sentence()}", file=sys.stderr)
         return EXIT_FAILED
     if held is False:
         print("pingrasp: the grasp converged, but the object slips in the MuJoCo hold test",
               file=sys.stderr)  # fmt: skip
         return EXIT_FAILED
     return EXIT_OK
+
+
+def binding(solver, sc, result):
+    """What stops a hold grasp whose NLP did not converge (its stages solved one by one,
+    :func:`~pingrasp.analysis.binding.what_binds`, stored in ``result.info["binding"]``),
+    else None."""
+    from ..analysis.binding import what_binds
+
+    if result.converged or sc.grasp != Grasp.HOLD or sc.dynamics:
+        return None
+    if (result.info or {}).get("nlp_converged"):
+        return None  # the NLP's grasp exists; a check after it failed (said on its own)
+    prob = solver.problem(sc)
+    q0 = sc.initial_configuration(prob.hand, prob.synergies)
+    why = what_binds(prob, sc.make_object(), q0, n_z=sc.n_z, objective=sc.objective)
+    result.info["binding"] = why.to_dict()
+    return why
 
 
 def simulated(result, name: str):

@@ -89,6 +89,12 @@ class HoldOptions:
         return self.weight / self.max_force
 
     @property
+    def epsilon_bound(self) -> float:
+        """The Ferrari-Canny epsilon L1 a hold grasp has by construction: margin / sqrt(6)
+        [-] (the ball inside the cross-polytope of the twelve disturbances)."""
+        return self.margin / math.sqrt(6.0)
+
+    @property
     def inset_mu(self) -> float:
         """The friction coefficient of the NLP's cones: mu cos(pi / edges).
 

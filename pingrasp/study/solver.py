@@ -107,7 +107,7 @@ def hold_check(result: GraspResult, hold, hand: Hand) -> dict:
     (:func:`~pingrasp.analysis.pads.pad_angles`), not from the NLP's own expressions.
     """
     q = analyse_result(result, mu=hold.mu, m=hold.edges, compute_linf=False)
-    bound = hold.margin / np.sqrt(6.0)
+    bound = hold.epsilon_bound
     failures = []
     if not q["force_closure"]:
         failures.append("the grasp analysis finds no force closure")
