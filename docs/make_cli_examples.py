@@ -96,6 +96,7 @@ BLOCKS = [
     {"commands": ["pingrasp solve tripod --hold --simulate --html tripod_hold.html", "echo $?"]},
     {"commands": ["pingrasp solve prismatic --full --objective j1"]},
     {"commands": ["pingrasp solve short.toml --full", "echo $?"]},
+    {"commands": ["pingrasp solve tripod --hold --synergies 5", "echo $?"]},
     {"commands": ["pingrasp simulate pingrasp-out/tripod_synergy_5_j1+j2.json", "echo $?"]},
     {"commands": ["pingrasp sweep --grasps tripod --n-z 5 1 --objectives j1+j2 --out sweep"]},
     {"commands": ["pingrasp show pingrasp-out/tripod_synergy_5_j1+j2"]},

@@ -215,6 +215,8 @@ def markdown(rows: list[dict], k: int) -> str:
         '(grasp = "touch", non-interpenetration at the final node), with the median over '
         "its converged grasps of the largest pad angle; *light* the hold problem from the "
         "row's scenario start (N = 1) against disturbances of a hundredth of the weight. "
+        "*what binds* counts the starts by the first stage that fails "
+        "(`pingrasp.analysis.binding.what_binds`, as `pingrasp solve` reports it). "
         "*dim* = 6 + n_z - n_c, "
         "the dimension of the closed tangent contact sets before any inequality (one net "
         "equation per contact; docs/formulation.md).\n",
@@ -222,8 +224,9 @@ def markdown(rows: list[dict], k: int) -> str:
         "angle [deg] | hold: joints at a limit [deg] | pads close | pads: best J1 [m^2] | "
         "pads: deepest link [mm] | pads: links inside the object [mm] | pads and planes: converged "
         "| pads and planes: in force closure | touch with planes: "
-        "converged | touch with planes: largest pad angle [deg] | light: J1 [m^2] |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "converged | touch with planes: largest pad angle [deg] | light: J1 [m^2] | what binds "
+        "(starts) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         pad = "" if r["pad_angle_max_deg"] is None else f"{r['pad_angle_max_deg']:.1f}"
@@ -238,7 +241,7 @@ def markdown(rows: list[dict], k: int) -> str:
                      f"{r['pads_best_J1_m2']:.1e} | {depth} | {r['inside_links'] or '-'} | "
                      f"{r['unforced_converged']} of {k} | {r['unforced_force_closure']} | "
                      f"{r['touch_planes_converged']} of {k} | {touch_pad} | "
-                     f"{r['light_J1_m2']:.1e}{light} |")  # fmt: skip
+                     f"{r['light_J1_m2']:.1e}{light} | {r['binding']} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
