@@ -714,7 +714,10 @@ def test_a_failed_hold_solve_says_which_inequality_stops_it(capsys, tmp_path, wi
     # the little finger inside the sphere, and not with the planes
     argv = ["solve", "tripod", "--hold", "--synergies", "5", "--out", str(tmp_path)]
     assert main(argv) == 1
-    err = capsys.readouterr().err
+    captured = capsys.readouterr()
+    err = captured.err
+    # the analysis of where the solve stopped is not called a grasp's force closure
+    assert "at the contacts where the solve stopped (not a grasp)" in captured.out
     assert "pingrasp: the solve did not converge" in err
     assert "pingrasp: why: the contacts close on their pads, but not with the hand kept out" in err
     assert "little_distal" in err

@@ -60,6 +60,8 @@ def hold_lines(result) -> list[str]:
     if not check or not hold:
         return []
     fc = "yes" if check["force_closure"] else "NO"
+    if not result.converged:  # the analysis of contacts that are open or inside the object
+        fc += " at the contacts where the solve stopped (not a grasp)"
     pads = ", ".join(
         f"{link} {a:.0f}/{h:.0f} deg"
         for link, a, h in zip(
