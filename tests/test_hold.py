@@ -305,6 +305,9 @@ def test_the_stages_before_the_forces_are_those_of_a_cold_hold_solve():
     assert np.all(unforced.x[prob.x_layout.indices("forces")] == 0.0)
     assert [st["stage"] for st in unforced.info["stages"]] == ["without planes"]
     assert unforced.info["stages"][0]["J1_m2"] == alone.J1
+    # from the closing stage already solved: the same stage, not solved again
+    again = prob.unforced_solution(obj, q0, closing=prob.closing_solution(obj, q0)).result
+    assert np.array_equal(again.x, unforced.x) and again.iterations == unforced.iterations
     assert min(link_distances(prob.hand, unforced.q_final, obj).values()) >= -1e-5
     touch = Solver().problem(Scenario.load("tripod", model="full", nodes=1))
     with pytest.raises(ScenarioError, match="stage of a hold problem"):

@@ -106,19 +106,21 @@ def what_binds(prob, obj, q0, *, n_z: int | None = None, objective: str | None =
     """The stages of a cold hold solve of ``prob`` from ``q0``, one by one: a Binding.
 
     ``prob``: a hold :class:`~pingrasp.nlp.problem.GraspProblem`; over N > 1 nodes its
-    1-node problem (``prob.coarse``), on which a cold solve closes the grasp first.  Three
-    IPOPT solves (the pads' stage twice: alone, and before the planes' stage), a few
-    tenths of a second each at N = 1.
+    1-node problem (``prob.coarse``), on which a cold solve closes the grasp first.  Two
+    IPOPT solves (the pads' stage, then the planes' from its grasp), a few tenths of a
+    second each at N = 1.
     """
     stage = prob.coarse if prob.coarse is not None else prob
-    closing = stage.closing_solution(obj, q0, n_z=n_z, objective=objective).result
+    first = stage.closing_solution(obj, q0, n_z=n_z, objective=objective)
+    closing = first.result
     bound = stage.hold.epsilon_bound
     out = Binding("pads", bool(closing.converged), float(closing.J1), epsilon_bound=bound)
     if closing.converged:
         depths = {link: -d for link, d in link_distances(stage.hand, closing.q_final, obj).items()
                   if math.isfinite(d) and d < 0}  # fmt: skip
         out.depths = dict(sorted(depths.items(), key=lambda kv: -kv[1]))
-    unforced = stage.unforced_solution(obj, q0, n_z=n_z, objective=objective).result
+    unforced = stage.unforced_solution(obj, q0, n_z=n_z, objective=objective,
+                                       closing=first).result  # fmt: skip
     out.unforced_converged, out.unforced_J1_m2 = bool(unforced.converged), float(unforced.J1)
     if not unforced.converged:
         out.kind = "non-interpenetration" if closing.converged else "pads"

@@ -622,30 +622,35 @@ class GraspProblem:
             start.guess_forces(self, x0, self.parameters(obj, q0, sel.objective))
         return self._run(obj, q0, x0, sel, "cold", stages, stats)
 
-    def _planes_from_closing(self, obj, q0, sel: Selection):
-        """(x0, stages, stats): the closing stage's grasp with the planes placed along its
-        trajectory, the start of a cold stage with the planes."""
-        pre = self.closing_solution(obj, q0, n_z=sel.n_z, objective=sel.objective)
+    def _planes_from_closing(self, obj, q0, sel: Selection, pre: Solution | None = None):
+        """(x0, stages, stats): the closing stage's grasp (``pre``, else solved here) with
+        the planes placed along its trajectory, the start of a cold stage with the planes."""
+        if pre is None:
+            pre = self.closing_solution(obj, q0, n_z=sel.n_z, objective=sel.objective)
         r = pre.result
         x0 = r.x.copy()
         start.guess_planes(self, x0, obj, r.trajectory)
         return x0, [dict(r.summary(), stage="without planes")], list(pre.stats)
 
     def unforced_solution(self, obj: GraspObject, q0: np.ndarray, *, n_z: int | None = None,
-                          objective: str | None = None) -> Solution:  # fmt: skip
+                          objective: str | None = None,
+                          closing: Solution | None = None) -> Solution:  # fmt: skip
         """A hold problem's cold start without its forces: the closing stage, then the
         planes from that grasp, the forces still off (the pads on).
 
         Whether the pads and non-interpenetration together close the grasp, before any
         force is asked of it: what the forces' stage of :meth:`solution` starts from
-        (``docs/make_hold_probe.py``).  ScenarioError for a problem that is not a hold one.
+        (:func:`~pingrasp.analysis.binding.what_binds`).  ``closing``: the closing stage
+        already solved with the same ``q0``, ``n_z`` and ``objective`` (:meth:`closing_solution`),
+        else solved here.
+        ScenarioError for a problem that is not a hold one.
         """
         if self.hold is None:
             raise ScenarioError("unforced_solution is the stage of a hold problem (grasp 'hold')")
         self.check_object(obj)
         sel = self.selection(n_z, objective)
         q0 = self.check_q0(q0)
-        x0, stages, stats = self._planes_from_closing(obj, q0, sel)
+        x0, stages, stats = self._planes_from_closing(obj, q0, sel, closing)
         unforced = Selection(sel.n_z, sel.objective, sel.planes, False)
         return self._run(obj, q0, x0, unforced, "cold", stages, stats)
 
