@@ -1,7 +1,7 @@
 """Probe the hold rows the sweep does not converge: many starts each, and what binds.
 
     python docs/make_hold_probe.py [--grasps K] [--jobs J]
-    # writes docs/results/hold/probe.csv and probe.md (~15 min with K = 16, J = 2)
+    # writes docs/results/hold/probe.csv and probe.md (~10 min with K = 16, J = 2)
 
 The hold sweep (docs/results/hold) solves each row from its scenario's start and up to
 16 sampled ones.  For every row of the committed sweep that did not converge and has
