@@ -28,6 +28,7 @@ def _worst(model, states=STATES, seed=0):
     dyn = SymbolicDynamics(model)
     f = {k: dyn.function(k) for k in ("rnea", "crba", "aba", "nle", "solve")}
     data, rng = model.createData(), np.random.default_rng(seed)
+    pin.seed(seed)  # randomConfiguration draws from Pinocchio's own generator
     lo, hi = _limits(model)
     worst = dict.fromkeys(f, 0.0)
 
@@ -123,6 +124,7 @@ def test_gravity_from_the_model(zoo):
 def test_sx_mx_and_dm_agree(zoo):
     dyn = SymbolicDynamics(zoo)
     rng = np.random.default_rng(3)
+    pin.seed(3)
     q = pin.randomConfiguration(zoo, *_limits(zoo))
     v, a = rng.normal(size=zoo.nv), rng.normal(size=zoo.nv)
     qm, vm, am = (ca.MX.sym(n, zoo.nq if n == "q" else zoo.nv) for n in "qva")
