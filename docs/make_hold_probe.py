@@ -87,7 +87,6 @@ def taken_apart(sc, k: int) -> dict:
 
     from pingrasp.analysis.binding import INSIDE, KINDS, what_binds
     from pingrasp.analysis.pads import pad_angles
-    from pingrasp.study.approach import approach_wrist
     from pingrasp.study.plan.sampling import StartSpace, sample_start
     from pingrasp.study.solver import Solver
 
@@ -98,9 +97,7 @@ def taken_apart(sc, k: int) -> dict:
     for i in range(k):
         start = sample_start(StartSpace(), 0, i, length=obj.characteristic_length,
                              hand=prob.hand, synergies=prob.synergies, n_z=sc.n_z)  # fmt: skip
-        wrist = approach_wrist(prob.hand, start.posture, sc.contacts, obj, start.approach,
-                               start.roll, start.standoff)  # fmt: skip
-        q0 = prob.hand.configuration(start.posture, wrist)
+        q0 = solver.start_configuration(sc, start)
         stages.append(what_binds(prob, obj, q0, n_z=sc.n_z, objective=sc.objective))
         other = solver.solve_from(touch, start)
         if other.converged:

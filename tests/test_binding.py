@@ -49,3 +49,13 @@ def test_every_kind_has_its_sentence(kind):
     assert text and text == b.sentence()
     assert ("0.01" in text) == (kind == "margin")
     assert b.to_dict()["kind"] == kind
+
+
+def test_a_touch_problem_is_refused_in_one_line(solver):
+    from pingrasp.exceptions import ScenarioError
+
+    sc = Scenario.load("tripod", model="full", nodes=1)
+    prob = solver.problem(sc)
+    q0 = sc.initial_configuration(prob.hand, prob.synergies)
+    with pytest.raises(ScenarioError, match="takes a hold problem"):
+        what_binds(prob, sc.make_object(), q0)

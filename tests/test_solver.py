@@ -150,3 +150,22 @@ def test_a_constrained_grasp_coal_agrees_with_converges(solver):
     r = solver.solve(Scenario.load("tripod").replace(**CONSTRAINED))
     assert r.info["coal_check"]["passed"] is True, r.info["coal_check"]
     assert r.converged is r.info["nlp_converged"] is True
+
+
+def test_a_sampled_start_places_the_wrist_along_its_approach_with_its_posture():
+    import numpy as np
+
+    from pingrasp.study.approach import approach_wrist
+    from pingrasp.study.plan.sampling import StartSpace, sample_start
+
+    sc = Scenario.load("tripod", model="full", nodes=1, grasp="hold")
+    solver = Solver()
+    hand, obj = solver.problem(sc).hand, sc.make_object()
+    start = sample_start(StartSpace(), 0, 2, length=obj.characteristic_length, hand=hand)
+    q0 = solver.start_configuration(sc, start)
+    wrist = approach_wrist(hand, start.posture, sc.contacts, obj, start.approach,
+                           start.roll, start.standoff)  # fmt: skip
+    assert np.array_equal(q0, hand.configuration(start.posture, wrist))
+    # and the solve from it starts there, its info recorded
+    result = solver.solve_from(sc, start, restart={"index": 2})
+    assert np.array_equal(result.trajectory[0], q0) and result.info["restart"] == {"index": 2}

@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
+from ..exceptions import ScenarioError
 from .grasp import analyse_result
 from .verify import link_distances
 
@@ -110,6 +111,8 @@ def what_binds(prob, obj, q0, *, n_z: int | None = None, objective: str | None =
     IPOPT solves (the pads' stage, then the planes' from its grasp), a few tenths of a
     second each at N = 1.
     """
+    if prob.hold is None:
+        raise ScenarioError("what_binds takes a hold problem (grasp 'hold'), got a touch one")
     stage = prob.coarse if prob.coarse is not None else prob
     first = stage.closing_solution(obj, q0, n_z=n_z, objective=objective)
     closing = first.result

@@ -220,6 +220,14 @@ class Solver:
         )
         return verified(prob, result, obj, scenario=sc.to_dict())
 
+    def start_configuration(self, sc: Scenario, start) -> np.ndarray:
+        """q_0 of ``sc`` from a plan's ``start``: its posture, the wrist placed along its
+        approach, roll and stand-off (:func:`~pingrasp.study.approach.approach_wrist`)."""
+        hand = self.problem(sc).hand
+        wrist = approach_wrist(hand, start.posture, sc.contacts, sc.make_object(),
+                               start.approach, start.roll, start.standoff)  # fmt: skip
+        return hand.configuration(start.posture, wrist)
+
     def solve_from(self, sc: Scenario, start, **info) -> GraspResult:
         """Solve ``sc`` from another start than its own: ``start`` (a plan's
         :class:`~pingrasp.study.plan.sampling.Start`: approach, roll, standoff, posture)
@@ -227,9 +235,7 @@ class Solver:
         with its posture; verified as :meth:`solve`; ``info`` goes into the result's info."""
         prob = self.problem(sc)
         obj = sc.make_object()
-        wrist = approach_wrist(prob.hand, start.posture, sc.contacts, obj, start.approach,
-                               start.roll, start.standoff)  # fmt: skip
-        q0 = prob.hand.configuration(start.posture, wrist)
+        q0 = self.start_configuration(sc, start)
         result = prob.solve(obj, q0, n_z=sc.n_z, objective=sc.objective,
                             non_penetration=sc.non_penetration)  # fmt: skip
         return verified(prob, result, obj, scenario=sc.to_dict(), **info)
