@@ -103,6 +103,15 @@ class GraspResult:
     velocities: np.ndarray | None = None
     torques: np.ndarray | None = None
 
+    def model_label(self) -> str:
+        """ "full model", or "n_z = k" (with the residual bound of a posture allowed off
+        the synergies): what the figures and the HTML say of the model."""
+        if self.n_z is None:
+            return "full model"
+        residual = (self.info or {}).get("residual")
+        tail = f", residual <= {residual['bound_rad']:g} rad" if residual else ""
+        return f"n_z = {self.n_z}{tail}"
+
     def summary(self) -> dict:
         """The scalar facts, as in a table row."""
         out = {

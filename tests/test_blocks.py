@@ -165,3 +165,26 @@ def test_planes_and_forces_are_off_in_the_closing_nlp(with_santello):
         "tangent", "plane", "balance", "force_budget"}  # fmt: skip
     assert "pad" in c.g_layout.names  # the pads hold in the closing stage too
     assert prob.formulation(planes=False) is c and prob.formulation(planes=True) is prob.whole
+
+
+def test_a_residual_adds_one_bounded_unknown_per_joint_and_node_to_the_synergy_chain(
+    hand, with_santello
+):
+    from pingrasp.nlp.blocks.limits import residual_bound
+
+    syn = Scenario.load("tripod").load_synergies(hand)
+    assert residual_bound(ReachBounds(residual=0.1), 4, synergy=True) == pytest.approx(0.025)
+    assert residual_bound(ReachBounds(residual=0.1), 4, synergy=False) == 0.0
+    prob = GraspProblem(hand, Sphere, ["thumb", "index", "middle"], synergies=syn, n_z=5,
+                        nodes=4, bounds=ReachBounds(residual=0.1))  # fmt: skip
+    x = prob.x_layout
+    lo, hi = prob.variable_bounds
+    for n in range(1, 5):
+        b = x.one("residual", n)
+        assert b.size == hand.n_joints
+        np.testing.assert_allclose(hi[b.slice], 0.025)
+        np.testing.assert_allclose(lo[b.slice], -0.025)
+    # without a residual (the default) and for the full model: no such unknown
+    for kw in ({"synergies": syn, "n_z": 5}, {"bounds": ReachBounds(residual=0.1)}):
+        other = GraspProblem(hand, Sphere, ["thumb", "index", "middle"], nodes=4, **kw)
+        assert not other.x_layout.select("residual")

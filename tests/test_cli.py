@@ -729,6 +729,21 @@ def test_a_failed_hold_solve_says_which_inequality_stops_it(capsys, tmp_path, wi
     assert "binding" not in GraspResult.load(tmp_path / "tripod_full_all_j1+j2_hold.json").info
 
 
+def test_solve_hold_with_a_residual_off_the_synergies(capsys, tmp_path, with_santello):
+    from pingrasp.result import GraspResult
+
+    argv = ["solve", "tripod", "--hold", "--synergies", "5", "--nodes", "1", "--residual",
+            "0.1", "--out", str(tmp_path)]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "converged        yes" in out
+    assert "  residual         0.1" in out and "(bound 0.1 rad per joint off the synergies)" in out
+    saved = GraspResult.load(tmp_path / "tripod_synergy_5_j1+j2_hold_residual100mrad.json")
+    assert saved.info["residual"]["bound_rad"] == 0.1
+    assert main(["solve", "tripod", "--residual", "-0.1"]) == 2
+    assert "--residual: expected a number >= 0, got '-0.1'" in capsys.readouterr().err
+
+
 def test_solve_hold_simulate(capsys, tmp_path):
     from pingrasp.result import GraspResult
 

@@ -320,3 +320,27 @@ def test_the_force_budget_is_the_grip_the_physics_check_applies():
     from pingrasp.sim.forces import F_GRIP
 
     assert HoldOptions().max_force == F_GRIP
+
+
+def test_a_residual_off_the_synergies_closes_a_hold_row_the_synergies_alone_do_not(solver):
+    """Tripod hold n_z = 5 (N = 1) does not converge on the synergies; with each joint
+    allowed 0.1 rad off them it does, the posture within the bound, q_N = q_0 + S z + r."""
+    from dataclasses import replace
+
+    from pingrasp.study.scenario import Scenario
+
+    sc = Scenario.load("tripod").replace(grasp="hold", n_z=5, nodes=1)
+    if sc.synergy_source() is None:
+        pytest.skip("the Santello matrix is not here")
+    assert not solver.solve(sc).converged
+    r = solver.solve(sc.replace(bounds=replace(sc.bounds, residual=0.1)))
+    assert r.converged and r.info["hold_check"]["passed"]
+    res = r.info["residual"]
+    assert res["bound_rad"] == 0.1 and len(res["rad"]) == 20
+    assert res["max_rad"] <= 0.1 + 1e-8 and res["max_rad"] == max(abs(v) for v in res["rad"])
+    prob = solver.problem(sc.replace(bounds=replace(sc.bounds, residual=0.1)))
+    z = r.synergy_amplitudes[0]
+    joints = prob.S[:, :5] @ z + np.asarray(res["rad"])
+    np.testing.assert_allclose(r.joint_increments[0], joints, atol=1e-12)
+    q0 = r.trajectory[0]
+    np.testing.assert_allclose(r.q_final[7:], q0[7:] + joints, atol=1e-8)

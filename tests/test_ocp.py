@@ -184,6 +184,16 @@ def test_forward_rows_are_refused_for_the_synergy_model(santello_csv):
         ReachOCP(Solver().problem(sc), DynamicsOptions(rows="forward"))
 
 
+def test_a_residual_off_the_synergies_is_refused(santello_csv):
+    """The optimal control problem drives the joints by the synergies alone."""
+    from dataclasses import replace
+
+    sc = Scenario.load("tripod").replace(n_z=5, synergy_file=str(santello_csv), nodes=2)
+    sc = sc.replace(bounds=replace(sc.bounds, residual=0.1))
+    with pytest.raises(ScenarioError, match=r"not available with \[bounds\] residual > 0"):
+        ReachOCP(Solver().problem(sc))
+
+
 def _joint_path_deg(result) -> float:
     """How far the finger joints travel over the reach, summed over the joints [deg]."""
     return float(np.degrees(np.abs(np.diff(result.trajectory[:, 7:], axis=0)).sum()))

@@ -202,3 +202,13 @@ def test_stale_temporaries_of_dead_writers_are_removed(tmp_path):
         p.write_text("x")
     assert remove_stale_temporaries(tmp_path) == [stale]
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([live.name, other.name])
+
+
+def test_the_model_label_names_the_synergies_and_a_residual_off_them(result):
+    import dataclasses
+
+    assert result.model_label() == "full model"
+    on = dataclasses.replace(result, n_z=5, model="synergy")
+    assert on.model_label() == "n_z = 5"
+    off = dataclasses.replace(on, info={**result.info, "residual": {"bound_rad": 0.1}})
+    assert off.model_label() == "n_z = 5, residual <= 0.1 rad"

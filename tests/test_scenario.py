@@ -280,3 +280,26 @@ def test_santello_with_nineteen_rows_is_an_error(tmp_path, santello_csv):
     msg = str(e.value)
     assert "no row for hand joint(s) ring_dip (reads 'ring_dip_flexion')" in msg
     assert "[synergy_map]" in msg and "hand.toml" in msg and "\n" not in msg
+
+
+@pytest.mark.parametrize(
+    "setting, message",
+    [
+        ("residual = -0.1", r"\[bounds\] residual must be a number >= 0, got -0.1"),
+        ('residual = "some"', r"\[bounds\] residual must be a number"),
+        ("synergy = 0", r"\[bounds\] synergy must be a positive number"),
+    ],
+)
+def test_bad_bounds(tmp_path, setting, message):
+    text = BASE.format(extra="", radius="0.03") + f"\n[bounds]\n{setting}\n"
+    with pytest.raises(ScenarioError, match=message):
+        Scenario.load(_write(tmp_path, text))
+
+
+def test_a_residual_is_read_may_be_zero_and_is_not_for_the_optimal_control_problem(tmp_path):
+    text = BASE.format(extra="nodes = 4", radius="0.03")
+    assert Scenario.load(_write(tmp_path, text + "\n[bounds]\nresidual = 0\n")).bounds.residual == 0
+    sc = Scenario.load(_write(tmp_path, text + "\n[bounds]\nresidual = 0.1\n"))
+    assert sc.bounds.residual == 0.1
+    with pytest.raises(ScenarioError, match=r"dynamics = true is not available with \[bounds\]"):
+        sc.replace(dynamics=True)

@@ -17,9 +17,16 @@ def _functions(prob):
             ca.Function("g", [nlp["x"], nlp["p"]], [nlp["g"]]))  # fmt: skip
 
 
-def test_the_spread_1_node_grasp_is_a_feasible_grasp_of_the_N_node_problem(solver, with_santello):
-    """The start of an N-node solve (start.lift) solves the N-node problem already."""
+@pytest.mark.parametrize("residual", [0.0, 0.1])
+def test_the_spread_1_node_grasp_is_a_feasible_grasp_of_the_N_node_problem(
+    solver, with_santello, residual
+):
+    """The start of an N-node solve (start.lift) solves the N-node problem already, with or
+    without a residual off the synergies (each node takes 1 / N of the 1-node one's)."""
+    from dataclasses import replace
+
     sc = Scenario.load("tripod").replace(n_z=5, objective="j1+j2")
+    sc = sc.replace(bounds=replace(sc.bounds, residual=residual))
     prob = solver.problem(sc)
     obj, q0 = sc.make_object(), sc.initial_configuration(prob.hand, prob.synergies)
     coarse = prob.coarse.solve(obj, q0, n_z=5, objective="j1+j2")
@@ -34,6 +41,10 @@ def test_the_spread_1_node_grasp_is_a_feasible_grasp_of_the_N_node_problem(solve
     assert ev["J1"] == pytest.approx(coarse.J1, abs=1e-15)
     assert ev["J2"] == pytest.approx(coarse.J2, abs=1e-12)
     np.testing.assert_allclose(ev["points"], coarse.contact_points, atol=1e-12)
+    lay, clay = prob.x_layout, prob.coarse.x_layout
+    assert bool(lay.select("residual")) == (residual > 0)
+    for b in lay.select("residual"):
+        np.testing.assert_allclose(x0[b.slice], coarse.x[clay.slice("residual", 1)] / prob.nodes)
 
 
 def _kkt_residual(prob, x, p, lam_g, lam_x, n_z):

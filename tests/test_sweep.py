@@ -522,3 +522,19 @@ def test_a_row_stem_parses_back_into_its_parts():
     for bad in ["tripod__synergy__5__j1", "tripod__synergy__nz5", "notes"]:
         with pytest.raises(ValueError, match="not a sweep row's name"):
             parse_row_stem(bad)
+
+
+def test_a_rows_settings_leave_a_zero_residual_out_and_hash_another_one():
+    """The rows made before ``[bounds] residual`` existed keep their hashes; a residual
+    off the synergies is another row."""
+    from dataclasses import asdict, replace
+
+    from pingrasp.study.scenario import Scenario
+    from pingrasp.study.sweep.settings import bounds_settings, scenario_settings, settings_hash
+
+    sc = Scenario.load("tripod")
+    before = {k: v for k, v in asdict(sc.bounds).items() if k != "residual"}
+    assert bounds_settings(sc.bounds) == before
+    off = sc.replace(bounds=replace(sc.bounds, residual=0.1))
+    assert bounds_settings(off.bounds) == {**before, "residual": 0.1}
+    assert settings_hash(scenario_settings(off)) != settings_hash(scenario_settings(sc))

@@ -26,10 +26,24 @@ def deg(x: float) -> str:
 
 def result_stem(name: str, result) -> str:
     """``<scenario>_<model>_<n_z>_<objective>`` (n_z 'all' for the full-joint model), with
-    ``_hold`` for a hold grasp."""
+    ``_hold`` for a hold grasp and ``_residual<r>mrad`` for a posture allowed r mrad off
+    the synergies."""
+    info = result.info or {}
     nz = "all" if result.n_z is None else str(result.n_z)
-    hold = "_hold" if (result.info or {}).get("grasp") == "hold" else ""
-    return f"{name}_{result.model}_{nz}_{result.objective}{hold}"
+    hold = "_hold" if info.get("grasp") == "hold" else ""
+    residual = ""
+    if "residual" in info:  # in mrad: a file name without a dot
+        residual = f"_residual{1e3 * info['residual']['bound_rad']:.0f}mrad"
+    return f"{name}_{result.model}_{nz}_{result.objective}{hold}{residual}"
+
+
+def residual_lines(result) -> list[str]:
+    """The line of a posture allowed off the synergies: its largest residual and joint."""
+    r = (result.info or {}).get("residual")
+    if not r:
+        return []
+    return [f"  residual         {r['max_rad']:.3f} rad at {r['max_joint']} "
+            f"(bound {r['bound_rad']:g} rad per joint off the synergies)"]  # fmt: skip
 
 
 def format_summary(result, title: str | None = None) -> str:
@@ -50,6 +64,7 @@ def format_summary(result, title: str | None = None) -> str:
         f"  solve time       {result.solve_time:.3f} s",
         f"  build time       {result.build_time:.3f} s (NLP, once per structure)",
     ]
+    lines += residual_lines(result)
     return "\n".join(lines + coal_lines(result) + hold_lines(result))
 
 

@@ -148,20 +148,7 @@ def add_solve(sub) -> None:
         help="non-interpenetration of hand and object: off (the paper's problem), at the "
         "final node, or at every node (default: the scenario's non_penetration)",
     )
-    p.add_argument(
-        "--hold",
-        action="store_true",
-        help="a grasp that holds (grasp = 'hold'): contacts on the digits' pads, contact "
-        "forces in friction cones that resist the object's weight along +-x, +-y, +-z and "
-        "torques of the same order (force closure by construction); turns "
-        "non-interpenetration on ('final') where the scenario has it off",
-    )
-    p.add_argument(
-        "--simulate",
-        action="store_true",
-        help="also run the MuJoCo hold test on the grasp (as 'pingrasp simulate' does; "
-        "docs/simulation.md): printed, stored in the result, replayed by --html",
-    )
+    add_hold(p)
     add_dynamics(p)
     p.add_argument("--hand", metavar="URDF", help="hand URDF, spec .toml or built-in name")
     p.add_argument("--spec", metavar="SPEC", help="hand spec .toml (default: beside the URDF)")
@@ -398,6 +385,31 @@ def add_simulate(sub) -> None:
         "--json", action="store_true", help="print the report as JSON (without the trajectory)"
     )
     p.set_defaults(func=simulate.run)
+
+
+def add_hold(p) -> None:
+    """``--hold``, ``--residual`` and ``--simulate`` of ``solve``."""
+    p.add_argument(
+        "--hold",
+        action="store_true",
+        help="a grasp that holds (grasp = 'hold'): contacts on the digits' pads, contact "
+        "forces in friction cones that resist the object's weight along +-x, +-y, +-z and "
+        "torques of the same order (force closure by construction); turns "
+        "non-interpenetration on ('final') where the scenario has it off",
+    )
+    p.add_argument(
+        "--residual",
+        type=nonnegative,
+        metavar="RAD",
+        help="let each joint of the synergy model's final posture lie up to RAD off the "
+        "synergies ([bounds] residual; default: the scenario's, 0: on them, the paper's model)",
+    )
+    p.add_argument(
+        "--simulate",
+        action="store_true",
+        help="also run the MuJoCo hold test on the grasp (as 'pingrasp simulate' does; "
+        "docs/simulation.md): printed, stored in the result, replayed by --html",
+    )
 
 
 def add_dynamics(p) -> None:

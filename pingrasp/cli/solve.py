@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 
 from ..modes import Grasp, HandModel, Planes
@@ -26,6 +27,8 @@ def scenario_of(args):
     )
     if getattr(args, "hold", False):
         changes["grasp"] = Grasp.HOLD
+    if getattr(args, "residual", None) is not None:
+        changes["bounds"] = dataclasses.replace(sc.bounds, residual=args.residual)
     if getattr(args, "dynamics", False):
         changes["dynamics"] = True
     changes["duration"] = getattr(args, "duration", None)

@@ -61,6 +61,11 @@ class ReachOCP:
         t0 = time.perf_counter()
         if kinematic.hold is not None:
             raise ScenarioError("dynamics = true is not available with grasp 'hold' (yet)")
+        if kinematic.S is not None and kinematic.bounds.residual > 0:
+            raise ScenarioError(
+                "dynamics = true is not available with [bounds] residual > 0 (yet): the "
+                "optimal control problem drives the joints by the synergies alone"
+            )
         if kinematic.nodes < 2:
             raise ScenarioError(
                 f"dynamics needs nodes >= 2 (the last node is at rest), got {kinematic.nodes}"

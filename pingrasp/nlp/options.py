@@ -19,12 +19,22 @@ class ReachBounds:
 
     translation [m] and rotation [rad] per wrist component, ``synergy`` per
     synergy amplitude, ``joint`` [rad] per joint increment of the full model.
+
+    ``residual`` [rad]: how far each joint of the synergy model's final posture may lie
+    off the n_z synergies, in total over the nodes (0, the default: on them, the
+    paper's model q = q_m + S z).  With ``residual`` r > 0 every node's joint increment
+    is S z_n + r_n with |r_n| <= r / N per joint (the hold probe measures which r each
+    hold row needs, docs/results/hold/residual.md); the full model has no residual.
     """
 
     translation: float = 0.4
     rotation: float = 3.0
     synergy: float = 4.0
     joint: float = math.pi
+    residual: float = 0.0
+
+    #: the settings that may be 0 (every other one must be positive)
+    NONNEGATIVE = ("residual",)
 
 
 @dataclass

@@ -47,7 +47,12 @@ from .blocks.closure import Closure
 from .blocks.contacts import ContactPoints
 from .blocks.coordination import Coordination
 from .blocks.hold import HoldForces, PadCones, contact_forces, pad_angles
-from .blocks.limits import configuration_bounds, increment_bounds, joint_q_indices
+from .blocks.limits import (
+    configuration_bounds,
+    increment_bounds,
+    joint_q_indices,
+    residual_bound,
+)
 from .blocks.planes import SeparatingPlanes, SeparationConstraints, TangentPlanes
 from .blocks.region import CORE_FRACTION, ContactRegion
 from .blocks.tangency import Tangency
@@ -289,7 +294,8 @@ class GraspProblem:
     def default_blocks(self) -> tuple:
         """The NLP's blocks, in the order of their unknowns and rows."""
         w_step, a_step = increment_bounds(self.bounds, self.nodes, self.S is not None)
-        out = [ReachChain(self.S, self.n_a, w_step, a_step, *self.q_bounds)]
+        r_step = residual_bound(self.bounds, self.nodes, self.S is not None)
+        out = [ReachChain(self.S, self.n_a, w_step, a_step, *self.q_bounds, r_step)]
         if self.S is None:
             out.append(Coordination(self.hand, joint_q_indices(self.hand)))
         out += [ContactPoints(self.surfaces), ContactRegion()]
@@ -731,6 +737,13 @@ class GraspProblem:
         result = self._result(obj, q0, x, p, sel, ipopt_stats, wall, violation, info)
         return Solution(result, tuple(stats) + (ipopt_stats,), lam)
 
+    def residual_summary(self, total: np.ndarray) -> dict:
+        """The final posture's residual off the synergies (``total``: each joint's sum of
+        the nodes' residuals [rad], the hand's joint order): bound, values, largest."""
+        k = int(np.argmax(np.abs(total)))
+        return {"bound_rad": self.bounds.residual, "rad": np.asarray(total).tolist(),
+                "max_rad": float(abs(total[k])), "max_joint": self.hand.joint_names[k]}  # fmt: skip
+
     def _result(self, obj, q0, x, p, sel, stats, wall, violation, info) -> GraspResult:
         """The GraspResult of a solution x (the verdict by J1_TOL, J2_TOL, CONSTRAINT_TOL)."""
         ev = self.evaluate(x, p)
@@ -748,6 +761,11 @@ class GraspProblem:
             hold = contact_forces(lam, ev["cone_edges"], self.hold)
             hold.update(pad_angles(ev["pad_cosines"], self.pads))
             info = {**info, "grasp": self.grasp.value, "hold": hold}
+        joints = amps if self.S is None else amps @ self.S.T
+        if lay.select("residual"):
+            residual = np.vstack([x[b.slice] for b in lay.select("residual")])
+            joints = joints + residual
+            info = {**info, "residual": self.residual_summary(residual.sum(axis=0))}
         return GraspResult(
             hand=self.hand.name, urdf=str(self.hand.source), object=obj.to_dict(),
             contacts=self.contact_names, contact_links=self.contact_links,
@@ -758,7 +776,7 @@ class GraspProblem:
             build_time=self.build_time, J=J1 + J2 if uses_j2 else J1, J1=J1, J2=J2,
             constraint_violation=worst, q_final=traj[-1], trajectory=traj,
             wrist_increments=wrist,
-            joint_increments=amps if self.S is None else amps @ self.S.T,
+            joint_increments=joints,
             synergy_amplitudes=None if self.S is None else amps[:, : sel.n_z],
             contact_coordinates=x[self.contact_slice].reshape(-1, 2),
             contact_points=ev["points"], contact_normals=ev["normals"], x=x, info=info,

@@ -80,7 +80,15 @@ def coarse_increment(prob, coarse_x: np.ndarray) -> np.ndarray:
     """The 1-node grasp's increment u_1 = [w_1; joint increments] (Pinocchio's v)."""
     lay = prob.coarse.x_layout
     a1 = coarse_x[lay.slice("increment", 1)]
-    return np.r_[coarse_x[lay.slice("wrist", 1)], a1 if prob.S is None else prob.S @ a1]
+    joints = a1 if prob.S is None else prob.S @ a1
+    if lay.select("residual"):  # the joints' residual off the synergies
+        joints = joints + coarse_x[lay.slice("residual", 1)]
+    return np.r_[coarse_x[lay.slice("wrist", 1)], joints]
+
+
+#: the unknowns of a node's step: each node of a lifted start takes 1 / N of the 1-node
+#: problem's (a residual only where the problem has one)
+STEPS = ("wrist", "increment", "residual")
 
 
 def terminal_blocks(layout, coarse_layout) -> list:
@@ -101,13 +109,13 @@ def lift(prob, coarse, obj, q0: np.ndarray) -> np.ndarray:
     final-node planes are those of the 1-node grasp.
     """
     N, lay, clay = prob.nodes, prob.x_layout, prob.coarse.x_layout
-    w1, a1 = coarse.x[clay.slice("wrist", 1)], coarse.x[clay.slice("increment", 1)]
     v = coarse_increment(prob, coarse.x)
     x0 = np.zeros(prob.n_variables)
     traj = [q0]
+    steps = [name for name in STEPS if clay.select(name, 1)]
     for n in range(1, N + 1):
-        x0[lay.slice("wrist", n)] = w1 / N
-        x0[lay.slice("increment", n)] = a1 / N
+        for name in steps:
+            x0[lay.slice(name, n)] = coarse.x[clay.slice(name, 1)] / N
         q_n = lay.slice("configuration", n)
         x0[q_n] = pin.integrate(prob.hand.model, q0, v * (n / N))
         traj.append(x0[q_n])
@@ -163,8 +171,9 @@ def lift_multipliers(prob, coarse, x0: np.ndarray):
     for b in terminal_blocks(lay, clay):
         lam_x[b.slice] = lx1[clay.one(b.name, None, b.tag).slice]
     for n in range(1, N + 1):
-        for name in ("wrist", "increment"):
-            lam_x[lay.slice(name, n)] = lx1[clay.slice(name, 1)]
+        for name in STEPS:
+            if clay.select(name, 1):
+                lam_x[lay.slice(name, n)] = lx1[clay.slice(name, 1)]
     lam_x[lay.slice("configuration", N)] = lx1[clay.slice("configuration", 1)]
     return lam_g, lam_x
 

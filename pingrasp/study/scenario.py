@@ -35,7 +35,8 @@ A scenario file, e.g. ``scenarios/tripod.toml``::
     posture = "mean"              # "mean" (synergy mean; rest posture without synergies) or "rest"
 
     [hold]                        # optional, grasp = "hold": mu, edges, mass, gravity, max_force
-    [bounds]                      # optional: totals of the per-node increment bounds
+    [bounds]                      # optional: totals of the per-node increment bounds, and
+                                  # residual [rad]: how far off the synergies the joints may go
     [solver]                      # optional: IPOPT settings (SolverOptions)
 
 Units: metres and radians throughout.
@@ -258,6 +259,11 @@ class Scenario:
             )
         if self.dynamics and self.grasp is Grasp.HOLD:
             raise ScenarioError("dynamics = true is not available with grasp 'hold' (yet)")
+        if self.dynamics and self.bounds.residual > 0:
+            raise ScenarioError(
+                "dynamics = true is not available with [bounds] residual > 0 (yet): the "
+                "optimal control problem drives the joints by the synergies alone"
+            )
         if self.dynamics and self.nodes < 2:
             raise ScenarioError(f"dynamics = true needs nodes >= 2, got {self.nodes}")
 
@@ -460,7 +466,10 @@ def settings_from(cls, values: dict, where: str):
         if isinstance(v, int) and not isinstance(v, bool) and isinstance(default, float):
             v = float(v)
             setattr(obj, f.name, v)
-        if isinstance(v, float) and not (np.isfinite(v) and v > 0) and f.name != "extra":
+        if f.name in getattr(cls, "NONNEGATIVE", ()):
+            if not (np.isfinite(v) and v >= 0):
+                raise ScenarioError(f"{where} {f.name} must be a number >= 0, got {v}")
+        elif isinstance(v, float) and not (np.isfinite(v) and v > 0) and f.name != "extra":
             raise ScenarioError(f"{where} {f.name} must be a positive number, got {v}")
     return obj
 

@@ -85,7 +85,7 @@ def grasp_figure(
 def figure_title(r: GraspResult) -> str:
     """Grasp name, model, objective and the values of J, J1 (paper Eq. 4), J2 (Eq. 5)."""
     name = (r.info or {}).get("scenario", {}).get("name") or str(r.object.get("type", "grasp"))
-    model = "full model" if r.n_z is None else f"n_z = {r.n_z}"
+    model = r.model_label()
     state = "" if r.converged else "  (not converged)"
     return (
         f"{name}: {model}, objective {r.objective.upper()}{state}\n"

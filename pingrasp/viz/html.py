@@ -249,7 +249,7 @@ class _ResultScene:
     def legend(self) -> list[str]:
         """The lines of the page's text about this result."""
         r = self.result
-        nz = "full model" if r.n_z is None else f"n_z = {r.n_z}"
+        nz = r.model_label()
         state = "" if r.converged else " (not converged)"
         lines = [
             f"{self.label}: {nz}, objective {r.objective}, J1 = {r.J1:.3g} m^2, "

@@ -5,12 +5,15 @@ translation [m], rotation [rad]), the joint part a_n (the full joint increments
 [rad], Eq. (1), or the synergy amplitudes z_n, Eqs. (2)-(3)) and the
 configuration q_n (Pinocchio's layout).  Rows (multiple shooting):
 
-    q_n - F_d(u_n, q_(n-1)) = 0,   u_n = [w_n; a_n]  or  [w_n; S z_n],
+    q_n - F_d(u_n, q_(n-1)) = 0,   u_n = [w_n; a_n]  or  [w_n; S z_n (+ r_n)],
 
 with F_d Pinocchio's ``integrate`` (SE(3) for the wrist, addition for the
 joints), generated as CasADi expressions.  Bounds: joint limits on q_n and the
 increment bounds on w_n, a_n (:mod:`.limits`).  At a solve with n_z synergies
-the amplitudes beyond n_z are fixed at 0.
+the amplitudes beyond n_z are fixed at 0.  With a ``residual`` bound r > 0
+(:attr:`~pingrasp.nlp.options.ReachBounds.residual`) the synergy model's joint
+increments have a residual r_n (``residual``, one per joint) off the synergies,
+|r_n| <= r / N: the final posture lies within r of q_0 + S sum(z_n) per joint.
 """
 
 from __future__ import annotations
@@ -33,6 +36,12 @@ class ReachChain(Block):
     increment_step: float  # per-node bound of each amplitude / joint increment
     q_lower: np.ndarray  # (nq,) joint limits [rad], -inf where unlimited
     q_upper: np.ndarray
+    residual_step: float = 0.0  # per-node bound of each joint's residual [rad]; 0: none
+
+    @property
+    def has_residual(self) -> bool:
+        """Whether the joint increments have a residual off the synergies."""
+        return self.S is not None and self.residual_step > 0
 
     def stage(self, c: Construction, node: int) -> None:
         if node == 1:
@@ -46,6 +55,10 @@ class ReachChain(Block):
         c.x.add("increment", a, -self.increment_step, self.increment_step, node)
         c.x.add("configuration", q, self.q_lower, self.q_upper, node)
         dq_joints = a if self.S is None else ca.DM(self.S) @ a
+        if self.has_residual:
+            r = ca.SX.sym("r", self.S.shape[0])
+            c.x.add("residual", r, -self.residual_step, self.residual_step, node)
+            dq_joints = dq_joints + r
         c.g.add("chain", q - c.kin.integrate(q_prev, ca.vertcat(w, dq_joints)), 0.0, 0.0, node)
         c.q.append(q)
 

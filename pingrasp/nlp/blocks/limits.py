@@ -43,3 +43,9 @@ def increment_bounds(bounds: ReachBounds, nodes: int, synergy: bool) -> tuple[np
     w_step = np.r_[np.full(3, bounds.translation / nodes), np.full(3, bounds.rotation / nodes)]
     a_step = (bounds.synergy if synergy else bounds.joint) / nodes
     return w_step, a_step
+
+
+def residual_bound(bounds: ReachBounds, nodes: int, synergy: bool) -> float:
+    """Per-node bound of each joint's residual off the synergies [rad] (0: none; the
+    full model has none)."""
+    return bounds.residual / nodes if synergy else 0.0

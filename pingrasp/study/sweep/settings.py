@@ -68,6 +68,15 @@ def _object_file(scenario: dict) -> str | None:
     return str(path)
 
 
+def bounds_settings(bounds) -> dict:
+    """The increment bounds as JSON data; a residual of 0 (none) left out, so that the
+    rows made before the residual existed keep their hashes."""
+    out = asdict(bounds)
+    if not out.get("residual"):
+        out.pop("residual", None)
+    return out
+
+
 def scenario_settings(sc) -> dict:
     """Everything that decides a row's result, as JSON data (what the row's hash covers)."""
     scenario = sc.to_dict()
@@ -77,7 +86,7 @@ def scenario_settings(sc) -> dict:
         "spec": None if sc.spec is None else Path(sc.spec).name,
         "spec_sha256": file_digest(Path(sc.spec)) if sc.spec else None,
         "hand_files_sha256": _hand_files(sc),
-        "bounds": asdict(sc.bounds),
+        "bounds": bounds_settings(sc.bounds),
         "solver": sc.solver.ipopt(),
         "other": other_fields(sc),
         "synergy_sha256": None,
