@@ -60,11 +60,18 @@ def _kkt_residual(prob, x, p, lam_g, lam_x, n_z):
     return float(np.abs(np.array(grad(x, p, lam_g)).ravel() + lam_x)[b.ubx > b.lbx].max())
 
 
-@pytest.mark.parametrize("n_z", [5, None])
-def test_the_spread_multipliers_make_the_spread_grasp_a_KKT_point(solver, with_santello, n_z):
-    """start.lift_multipliers: at the spread start the KKT residual is the 1-node solve's."""
+@pytest.mark.parametrize("n_z, residual", [(5, 0.0), (None, 0.0), (5, 0.1)])
+def test_the_spread_multipliers_make_the_spread_grasp_a_KKT_point(
+    solver, with_santello, n_z, residual
+):
+    """start.lift_multipliers: at the spread start the KKT residual is the 1-node solve's
+    (with a residual off the synergies too: its bound multipliers are carried as the
+    increments' are)."""
+    from dataclasses import replace
+
     sc = Scenario.load("tripod").replace(objective="j1+j2", nodes=6)
     sc = sc.replace(model="full") if n_z is None else sc.replace(n_z=n_z)
+    sc = sc.replace(bounds=replace(sc.bounds, residual=residual))
     prob, obj = solver.problem(sc), sc.make_object()
     q0 = sc.initial_configuration(prob.hand, prob.synergies)
     coarse = prob.coarse.solution(obj, q0, n_z=n_z, objective="j1+j2")
