@@ -1,7 +1,7 @@
 """How far off the synergies must a failing hold row's posture go to hold?
 
     python docs/make_hold_residual.py [--starts K] [--jobs J]
-    # writes docs/results/hold/residual.csv and residual.md (~30 min with K = 4, J = 2)
+    # writes docs/results/hold/residual.csv and residual.md (~12 min with K = 4, J = 2)
 
 The hold sweep (docs/results/hold) keeps the paper's synergy model, q = q_m + S z with n_z
 amplitudes, and 20 of the 56 rows issue 15 asks for (n_z >= 3 and the full model) do not
@@ -38,8 +38,8 @@ SANTELLO = REPO.parent / "shared" / "data" / "santello_synergies.csv"
 HOLD = DOCS / "results" / "hold"
 OUT_CSV = HOLD / "residual.csv"
 OUT_MD = HOLD / "residual.md"
-#: the residuals tried, per joint [rad]: 1.1, 2.9, 5.7 and 11.5 degrees
-RESIDUALS = (0.02, 0.05, 0.1, 0.2)
+#: the residuals tried, per joint [rad]: 1.1, 2.9, 5.7, 11.5 and 28.6 degrees
+RESIDUALS = (0.02, 0.05, 0.1, 0.2, 0.5)
 FIELDS = ("grasp", "n_z", "nodes", "residual_rad", "start", "attempts", "converged",
           "J1_m2", "max_residual_rad", "max_residual_joint", "rms_residual_rad",
           "joints_over_half_rad",
@@ -176,6 +176,13 @@ def markdown(rows: list[dict], k: int) -> str:
     return "\n".join(lines) + "\n"
 
 
+def write_csv(rows: list[dict], path: Path = OUT_CSV) -> None:
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+
+
 def read_rows(path: Path = OUT_CSV) -> list[dict]:
     """The rows of a residual CSV (this script's), typed as :func:`row` returns them, in
     the order of :func:`failed_rows`."""
@@ -219,7 +226,9 @@ def main(argv=None) -> int:
             w.writerow(r)
             f.flush()
             print(f"{r['grasp']} {r['n_z']}: residual {r['residual_rad']}", flush=True)
-    OUT_MD.write_text(markdown([rows[k] for k in sorted(rows)], args.starts))
+    ordered = [rows[k] for k in sorted(rows)]
+    write_csv(ordered)  # again, in the rows' order
+    OUT_MD.write_text(markdown(ordered, args.starts))
     print(f"wrote {OUT_CSV} and {OUT_MD}")
     return 0
 
