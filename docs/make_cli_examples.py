@@ -97,6 +97,12 @@ BLOCKS = [
     {"commands": ["pingrasp solve prismatic --full --objective j1"]},
     {"commands": ["pingrasp solve short.toml --full", "echo $?"]},
     {"commands": ["pingrasp solve tripod --hold --synergies 5", "echo $?"]},
+    {
+        "commands": [
+            "pingrasp solve tripod --hold --synergies 5 --residual 0.1 --simulate",
+            "echo $?",
+        ]
+    },  # fmt: skip
     {"commands": ["pingrasp simulate pingrasp-out/tripod_synergy_5_j1+j2.json", "echo $?"]},
     {"commands": ["pingrasp sweep --grasps tripod --n-z 5 1 --objectives j1+j2 --out sweep"]},
     {"commands": ["pingrasp show pingrasp-out/tripod_synergy_5_j1+j2"]},

@@ -40,8 +40,10 @@ OUT_CSV = HOLD / "residual.csv"
 OUT_MD = HOLD / "residual.md"
 #: the residuals tried, per joint [rad]: 1.1, 2.9, 5.7, 11.5 and 28.6 degrees
 RESIDUALS = (0.02, 0.05, 0.1, 0.2, 0.5)
-FIELDS = ("grasp", "n_z", "nodes", "residual_rad", "start", "attempts", "converged",
-          "J1_m2", "max_residual_rad", "max_residual_joint", "rms_residual_rad",
+#: bisection steps between a converged rung and the one below it, from the same start
+BISECTIONS = 4
+FIELDS = ("grasp", "n_z", "nodes", "residual_rad", "least_residual_rad", "start", "attempts",
+          "converged", "J1_m2", "max_residual_rad", "max_residual_joint", "rms_residual_rad",
           "joints_over_half_rad",
           "epsilon_l1", "pad_angle_max_deg", "max_penetration_m", "iterations",
           "solve_time_s", "simulated", "sim_directions_ok", "sim_worst_displacement_mm",
@@ -56,29 +58,38 @@ def failed_rows() -> list[tuple[str, int]]:
     return [(grasp, n) for grasp, n in probed() if n is not None]
 
 
-def attempts(solver, sc, k: int):
-    """The row's results from its scenario start, then sampled starts 0 ... k-1, until one
-    converges (``sc``: the row's scenario with its residual)."""
+def starts(solver, sc, k: int) -> list:
+    """The row's starts: None (its scenario's own), then the sampled starts 0 ... k-1."""
     from pingrasp.study.plan.sampling import StartSpace, sample_start
 
-    result = solver.solve(sc)
-    yield "scenario", result
-    if result.converged:
-        return
     prob, obj = solver.problem(sc), sc.make_object()
-    for i in range(k):
-        start = sample_start(StartSpace(), 0, i, length=obj.characteristic_length,
-                             hand=prob.hand, synergies=prob.synergies, n_z=sc.n_z)  # fmt: skip
-        result = solver.solve_from(sc, start)
-        yield f"sampled {i}", result
-        if result.converged:
-            return
+    return [None] + [
+        sample_start(StartSpace(), 0, i, length=obj.characteristic_length, hand=prob.hand,
+                     synergies=prob.synergies, n_z=sc.n_z)
+        for i in range(k)
+    ]  # fmt: skip
+
+
+def solved(solver, base, r: float, start):
+    """The row's hold problem with residual ``r`` [rad], solved from ``start``."""
+    from dataclasses import replace
+
+    sc = base.replace(bounds=replace(base.bounds, residual=r))
+    return solver.solve(sc) if start is None else solver.solve_from(sc, start)
+
+
+def least(solver, base, lo: float, hi: float, start, steps: int = BISECTIONS) -> float:
+    """The least residual in (lo, hi] found by bisection at which the row converges from
+    ``start`` (it does at ``hi``)."""
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if solved(solver, base, mid, start).converged else (mid, hi)
+    return hi
 
 
 def row(task: tuple[str, int, int]) -> dict:
-    """The least rung of :data:`RESIDUALS` at which the row converges, and that grasp."""
-    from dataclasses import replace
-
+    """The least rung of :data:`RESIDUALS` at which the row converges, that grasp, and the
+    least residual between the rung below and it from the same start."""
     from pingrasp.sim import simulate
     from pingrasp.study.provenance import code_digest
     from pingrasp.study.scenario import Scenario
@@ -88,13 +99,16 @@ def row(task: tuple[str, int, int]) -> dict:
     solver = Solver()
     base = Scenario.load(grasp).replace(grasp="hold", n_z=n_z)
     out = {"grasp": grasp, "n_z": n_z, "nodes": base.nodes, "code_digest": code_digest()}
-    tried = 0
+    tried, below = 0, 0.0
     for r in RESIDUALS:
-        sc = base.replace(bounds=replace(base.bounds, residual=r))
-        for start, res in attempts(solver, sc, k):
+        for i, start in enumerate(starts(solver, base, k)):
+            res = solved(solver, base, r, start)
             tried += 1
             if res.converged:
-                return {**out, **measured(res, r, start, tried, simulate(res))}
+                label = "scenario" if start is None else f"sampled {i - 1}"
+                return {**out, **measured(res, r, label, tried, simulate(res)),
+                        "least_residual_rad": least(solver, base, below, r, start)}  # fmt: skip
+        below = r
     return {**out, "residual_rad": None, "attempts": tried, "converged": False}
 
 
@@ -145,27 +159,32 @@ def markdown(rows: list[dict], k: int) -> str:
         "--residual r`), r = " + ", ".join(f"{r:g}" for r in RESIDUALS) + " rad in turn, "
         f"each from the row's scenario start and the sweep's sampled starts 0 ... {k - 1}, "
         "with the row's own N: the first rung and start that converge under the hold "
-        "verdict, the residual that grasp uses (largest |r_j| and its joint, root mean "
-        "square over the joints, joints beyond r / 2), its epsilon L1, largest pad angle, "
+        f"verdict, the least residual found from that start by {BISECTIONS} bisections "
+        "between the rung below and it (convergence is not monotone in r: a residual at "
+        "which the row converges, an upper bound of the least), the residual that grasp "
+        "uses (largest |r_j| and its joint, root mean square over the joints, joints "
+        "beyond r / 2), its epsilon L1, largest pad angle, "
         "coal's penetration, and the MuJoCo hold test (docs/simulation.md: directions "
         "held of 6, worst displacement).\n",
         f"{len(held)} of {len(rows)} rows converge with a residual of at most "
         f"{max(RESIDUALS):g} rad; {sum(bool(r.get('simulated')) for r in held)} of those "
         "hold in MuJoCo.\n",
         *ladder(rows),
-        "| grasp | n_z | r [rad] | start | attempts | largest residual [rad] (joint) | "
+        "| grasp | n_z | r [rad] | least r found [rad] | start | attempts | "
+        "largest residual [rad] (joint) | "
         "rms residual [rad] | joints > r/2 | epsilon L1 | largest pad angle [deg] | "
         "penetration [m] | iterations | held in MuJoCo (directions, worst [mm]) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         if not r["converged"]:
             lines.append(f"| {r['grasp']} | {r['n_z']} | not converged with r <= "
-                         f"{max(RESIDUALS):g} | | {r['attempts']} | | | | | | | | |")  # fmt: skip
+                         f"{max(RESIDUALS):g} | | | {r['attempts']} | | | | | | | | |")  # fmt: skip
             continue
         sim = "yes" if r["simulated"] else "no"
         lines.append(
-            f"| {r['grasp']} | {r['n_z']} | {r['residual_rad']:g} | {r['start']} | "
+            f"| {r['grasp']} | {r['n_z']} | {r['residual_rad']:g} | "
+            f"{r['least_residual_rad']:.3g} | {r['start']} | "
             f"{r['attempts']} | {r['max_residual_rad']:.3f} ({r['max_residual_joint']}) | "
             f"{r['rms_residual_rad']:.3f} | {r['joints_over_half_rad']} | "
             f"{cell(r['epsilon_l1'], '.4f')} | "

@@ -721,6 +721,7 @@ def test_a_failed_hold_solve_says_which_inequality_stops_it(capsys, tmp_path, wi
     assert "pingrasp: the solve did not converge" in err
     assert "pingrasp: why: the contacts close on their pads, but not with the hand kept out" in err
     assert "little_distal" in err
+    assert "pingrasp: hint: a posture a few degrees off the synergies may hold: --residual" in err
     saved = GraspResult.load(tmp_path / "tripod_synergy_5_j1+j2_hold.json")
     assert saved.info["binding"]["kind"] == "non-interpenetration"
     # a converged hold grasp is not taken apart

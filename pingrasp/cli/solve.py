@@ -71,12 +71,22 @@ def run(args) -> int:
         print(f"pingrasp: {not_converged(result)}", file=sys.stderr)
         if why is not None:
             print(f"pingrasp: why: {why.sentence()}", file=sys.stderr)
+            if sc.model == HandModel.SYNERGY and sc.bounds.residual == 0:
+                print(RESIDUAL_HINT, file=sys.stderr)
         return EXIT_FAILED
     if held is False:
         print("pingrasp: the grasp converged, but the object slips in the MuJoCo hold test",
               file=sys.stderr)  # fmt: skip
         return EXIT_FAILED
     return EXIT_OK
+
+
+#: what a synergy hold solve that fails may try (docs/formulation.md, "Hold": how far off
+#: the synergies a failing row must go)
+RESIDUAL_HINT = (
+    "pingrasp: hint: a posture a few degrees off the synergies may hold: --residual 0.1 "
+    "lets each joint lie up to 0.1 rad off them (docs/formulation.md, 'Hold')"
+)
 
 
 def binding(solver, sc, result):
