@@ -30,7 +30,7 @@ from . import start
 from .blocks.base import Bounds, Construction, Selection
 from .blocks.chain import ReachChain
 from .blocks.dynamics import DynamicReach, TerminalContacts, TerminalGrasp
-from .options import DynamicsOptions
+from .options import RESIDUAL_WITH_DYNAMICS, DynamicsOptions
 from .problem import CONSTRAINT_TOL, J1_TOL, J2_TOL, GraspProblem, ipopt_solver
 
 #: URDF effort limits at or above this [N m] are "none given" (Pinocchio reads a
@@ -62,10 +62,7 @@ class ReachOCP:
         if kinematic.hold is not None:
             raise ScenarioError("dynamics = true is not available with grasp 'hold' (yet)")
         if kinematic.S is not None and kinematic.bounds.residual > 0:
-            raise ScenarioError(
-                "dynamics = true is not available with [bounds] residual > 0 (yet): the "
-                "optimal control problem drives the joints by the synergies alone"
-            )
+            raise ScenarioError(RESIDUAL_WITH_DYNAMICS)
         if kinematic.nodes < 2:
             raise ScenarioError(
                 f"dynamics needs nodes >= 2 (the last node is at rest), got {kinematic.nodes}"

@@ -13,6 +13,13 @@ from ..modes import whole_number
 CENTRAL_MU_INIT = 1e-16
 
 
+#: why a residual off the synergies and the optimal control problem do not go together
+RESIDUAL_WITH_DYNAMICS = (
+    "dynamics = true is not available with [bounds] residual > 0 (yet): the optimal "
+    "control problem drives the joints by the synergies alone"
+)
+
+
 @dataclass
 class ReachBounds:
     """Bounds of the per-node increments, as totals over the N nodes (per node: total / N).

@@ -762,8 +762,8 @@ class GraspProblem:
             hold.update(pad_angles(ev["pad_cosines"], self.pads))
             info = {**info, "grasp": self.grasp.value, "hold": hold}
         joints = amps if self.S is None else amps @ self.S.T
-        if lay.select("residual"):
-            residual = np.vstack([x[b.slice] for b in lay.select("residual")])
+        if residual_blocks := lay.select("residual"):
+            residual = np.vstack([x[b.slice] for b in residual_blocks])
             joints = joints + residual
             info = {**info, "residual": self.residual_summary(residual.sum(axis=0))}
         return GraspResult(

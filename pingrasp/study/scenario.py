@@ -57,6 +57,7 @@ from ..exceptions import PingraspError, ScenarioError, SynergyError, unknown_nam
 from ..model.hand import BUILTIN_HANDS, Hand, HandSpec, resolve_hand_path
 from ..model.objects import GraspObject, ObjectSpec, rotation_from_rpy
 from ..modes import Grasp, HandModel, Objective, Planes, Posture, node_count, whole_number
+from ..nlp.options import RESIDUAL_WITH_DYNAMICS
 from ..nlp.problem import HoldOptions, ReachBounds, SolverOptions
 from ..synergies import (
     MISSING_MATRIX_HELP,
@@ -260,10 +261,7 @@ class Scenario:
         if self.dynamics and self.grasp is Grasp.HOLD:
             raise ScenarioError("dynamics = true is not available with grasp 'hold' (yet)")
         if self.dynamics and self.bounds.residual > 0:
-            raise ScenarioError(
-                "dynamics = true is not available with [bounds] residual > 0 (yet): the "
-                "optimal control problem drives the joints by the synergies alone"
-            )
+            raise ScenarioError(RESIDUAL_WITH_DYNAMICS)
         if self.dynamics and self.nodes < 2:
             raise ScenarioError(f"dynamics = true needs nodes >= 2, got {self.nodes}")
 
