@@ -87,16 +87,14 @@ def taken_apart(sc, k: int) -> dict:
 
     from pingrasp.analysis.binding import INSIDE, KINDS, what_binds
     from pingrasp.analysis.pads import pad_angles
-    from pingrasp.study.plan.sampling import StartSpace, sample_start
     from pingrasp.study.solver import Solver
+    from pingrasp.study.sweep.run import restart_starts
 
     solver = Solver()
     prob, obj = solver.problem(sc), sc.make_object()
     touch = sc.replace(grasp="touch", non_penetration="final")
     stages, touched = [], []
-    for i in range(k):
-        start = sample_start(StartSpace(), 0, i, length=obj.characteristic_length,
-                             hand=prob.hand, synergies=prob.synergies, n_z=sc.n_z)  # fmt: skip
+    for start in restart_starts(solver, sc, k):  # seed 0: the plan's starts above
         q0 = solver.start_configuration(sc, start)
         stages.append(what_binds(prob, obj, q0, n_z=sc.n_z, objective=sc.objective))
         other = solver.solve_from(touch, start)

@@ -58,18 +58,6 @@ def failed_rows() -> list[tuple[str, int]]:
     return [(grasp, n) for grasp, n in probed() if n is not None]
 
 
-def starts(solver, sc, k: int) -> list:
-    """The row's starts: None (its scenario's own), then the sampled starts 0 ... k-1."""
-    from pingrasp.study.plan.sampling import StartSpace, sample_start
-
-    prob, obj = solver.problem(sc), sc.make_object()
-    return [None] + [
-        sample_start(StartSpace(), 0, i, length=obj.characteristic_length, hand=prob.hand,
-                     synergies=prob.synergies, n_z=sc.n_z)
-        for i in range(k)
-    ]  # fmt: skip
-
-
 def solved(solver, base, r: float, start):
     """The row's hold problem with residual ``r`` [rad], solved from ``start``."""
     from dataclasses import replace
@@ -94,14 +82,16 @@ def row(task: tuple[str, int, int]) -> dict:
     from pingrasp.study.provenance import code_digest
     from pingrasp.study.scenario import Scenario
     from pingrasp.study.solver import Solver
+    from pingrasp.study.sweep.run import restart_starts
 
     grasp, n_z, k = task
     solver = Solver()
     base = Scenario.load(grasp).replace(grasp="hold", n_z=n_z)
     out = {"grasp": grasp, "n_z": n_z, "nodes": base.nodes, "code_digest": code_digest()}
     tried, below = 0, 0.0
+    starts = [None] + restart_starts(solver, base, k)  # the scenario's, then the sweep's
     for r in RESIDUALS:
-        for i, start in enumerate(starts(solver, base, k)):
+        for i, start in enumerate(starts):
             res = solved(solver, base, r, start)
             tried += 1
             if res.converged:

@@ -499,6 +499,22 @@ def test_restarts_stop_at_the_first_converged_sampled_start(tmp_path):
         assert s.posture == pytest.approx(plan.posture)
 
 
+def test_restart_starts_are_the_plans_attempts_of_the_restart_seed(tmp_path):
+    """What the hold probe and the residual probe also solve from."""
+    from pingrasp.study.plan.sampling import StartSpace, sample_start
+
+    task = _restart_task(tmp_path, restarts=3)
+    solver = _RestartSolver(good=())
+    starts = sweep_run.restart_starts(solver, task.scenario, 3)
+    length = task.scenario.make_object().characteristic_length
+    assert len(starts) == 3
+    for i, s in enumerate(starts):
+        plan = sample_start(StartSpace(), sweep_run.RESTART_SEED, i, length=length,
+                            hand=solver.prob.hand)  # fmt: skip
+        assert s.approach == pytest.approx(plan.approach)
+        assert s.posture == pytest.approx(plan.posture)
+
+
 def test_restarts_keep_the_scenario_start_unless_a_start_converges(tmp_path):
     task = _restart_task(tmp_path, restarts=3)
     first = _Solved(False, "scenario")

@@ -103,6 +103,18 @@ def solve_task(task: SweepTask, solver: Solver) -> SweepRow:
 RESTART_SEED = 0
 
 
+def restart_starts(solver: Solver, sc, count: int) -> list:
+    """The sampled starts 0 ... count-1 a failed row of ``sc`` is solved again from: a
+    plan's attempts (:func:`~pingrasp.study.plan.sampling.sample_start`) in the default
+    start space with seed :data:`RESTART_SEED` (no solve: the draws only)."""
+    from ..plan.sampling import StartSpace, sample_start  # the plan package imports this one
+
+    prob = solver.problem(sc)
+    length = sc.make_object().characteristic_length
+    return [sample_start(StartSpace(), RESTART_SEED, i, length=length, hand=prob.hand,
+                         synergies=prob.synergies, n_z=sc.n_z) for i in range(count)]  # fmt: skip
+
+
 def restarted(task: SweepTask, solver: Solver, result):
     """(result, start, tried): a row that did not converge from its scenario's start solved
     again from up to ``task.restarts`` sampled starts, stopping at the first that converges.
@@ -114,15 +126,9 @@ def restarted(task: SweepTask, solver: Solver, result):
     solved.  A row that converged, or a task without restarts, is returned as it is."""
     if result.converged or task.restarts <= 0:
         return result, None, []
-    from ..plan.sampling import StartSpace, sample_start  # the plan package imports this one
-
     sc = task.scenario
-    prob = solver.problem(sc)
-    length = sc.make_object().characteristic_length
     tried = []
-    for i in range(task.restarts):
-        start = sample_start(StartSpace(), RESTART_SEED, i, length=length, hand=prob.hand,
-                             synergies=prob.synergies, n_z=sc.n_z)  # fmt: skip
+    for i, start in enumerate(restart_starts(solver, sc, task.restarts)):
         again = solver.solve_from(sc, start, restart={"index": i, "seed": RESTART_SEED,
                                                       **start.pose()})  # fmt: skip
         tried.append({"index": i, "status": again.status, "converged": bool(again.converged),
@@ -403,6 +409,7 @@ def solve_tasks(tasks: list[SweepTask], *, jobs: int, progress: bool, force: boo
 __all__ = [
     "OBJECTIVES",
     "RESTART_SEED",
+    "restart_starts",
     "plan_tasks",
     "restarted",
     "resumed_row",
