@@ -110,6 +110,8 @@ class GraspResult:
             return "full model"
         residual = (self.info or {}).get("residual")
         tail = f", residual <= {residual['bound_rad']:g} rad" if residual else ""
+        if residual and residual.get("patterns"):
+            tail += f" on {', '.join(residual['patterns'])}"
         return f"n_z = {self.n_z}{tail}"
 
     def summary(self) -> dict:

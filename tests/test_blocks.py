@@ -4,6 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from pingrasp.exceptions import ScenarioError
 from pingrasp.model.objects import Sphere
 from pingrasp.nlp.blocks.base import Block, Construction
 from pingrasp.nlp.blocks.limits import configuration_bounds, increment_bounds
@@ -173,8 +174,9 @@ def test_a_residual_adds_one_bounded_unknown_per_joint_and_node_to_the_synergy_c
     from pingrasp.nlp.blocks.limits import residual_bound
 
     syn = Scenario.load("tripod").load_synergies(hand)
-    assert residual_bound(ReachBounds(residual=0.1), 4, synergy=True) == pytest.approx(0.025)
-    assert residual_bound(ReachBounds(residual=0.1), 4, synergy=False) == 0.0
+    names = hand.joint_names
+    np.testing.assert_allclose(residual_bound(ReachBounds(residual=0.1), 4, True, names), 0.025)
+    np.testing.assert_array_equal(residual_bound(ReachBounds(residual=0.1), 4, False, names), 0)
     prob = GraspProblem(hand, Sphere, ["thumb", "index", "middle"], synergies=syn, n_z=5,
                         nodes=4, bounds=ReachBounds(residual=0.1))  # fmt: skip
     x = prob.x_layout
@@ -184,6 +186,22 @@ def test_a_residual_adds_one_bounded_unknown_per_joint_and_node_to_the_synergy_c
         assert b.size == hand.n_joints
         np.testing.assert_allclose(hi[b.slice], 0.025)
         np.testing.assert_allclose(lo[b.slice], -0.025)
+    # on the thumb only: the other joints' residuals are fixed at 0
+    thumb = ReachBounds(residual=0.1, residual_joints=("thumb_*",))
+    step = residual_bound(thumb, 4, True, names)
+    assert [n for n, s in zip(names, step, strict=True) if s > 0] == [
+        n for n in names if n.startswith("thumb_")
+    ] and len([s for s in step if s > 0]) == 4
+    prob = GraspProblem(hand, Sphere, ["thumb", "index", "middle"], synergies=syn, n_z=5,
+                        nodes=4, bounds=thumb)  # fmt: skip
+    lo, hi = prob.variable_bounds
+    b = prob.x_layout.one("residual", 2)
+    np.testing.assert_array_equal(hi[b.slice], step)
+    np.testing.assert_array_equal(lo[b.slice], -step)
+    with pytest.raises(
+        ScenarioError, match=r"residual_joints: 'wrist_\*' matches no joint .*thumb_"
+    ):
+        residual_bound(ReachBounds(residual=0.1, residual_joints=("wrist_*",)), 4, True, names)
     # without a residual (the default) and for the full model: no such unknown
     for kw in ({"synergies": syn, "n_z": 5}, {"bounds": ReachBounds(residual=0.1)}):
         other = GraspProblem(hand, Sphere, ["thumb", "index", "middle"], nodes=4, **kw)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 from ..exceptions import listing
 
@@ -34,6 +35,9 @@ def result_stem(name: str, result) -> str:
     residual = ""
     if "residual" in info:  # in mrad: a file name without a dot
         residual = f"_residual{1e3 * info['residual']['bound_rad']:.0f}mrad"
+        if patterns := info["residual"].get("patterns"):  # thumb_* -> thumb
+            residual += "_" + "-".join(re.sub(r"[^A-Za-z0-9]+", "_", p).strip("_")
+                                       for p in patterns)  # fmt: skip
     return f"{name}_{result.model}_{nz}_{result.objective}{hold}{residual}"
 
 
@@ -42,8 +46,9 @@ def residual_lines(result) -> list[str]:
     r = (result.info or {}).get("residual")
     if not r:
         return []
+    on = f" on {', '.join(r['patterns'])}" if r.get("patterns") else " per joint"
     return [f"  residual         {r['max_rad']:.3f} rad at {r['max_joint']} "
-            f"(bound {r['bound_rad']:g} rad per joint off the synergies)"]  # fmt: skip
+            f"(bound {r['bound_rad']:g} rad{on} off the synergies)"]  # fmt: skip
 
 
 def format_summary(result, title: str | None = None) -> str:

@@ -54,6 +54,14 @@ def nonnegative(text: str) -> float:
     return value
 
 
+def joint_patterns(text: str) -> tuple[str, ...]:
+    """Comma-separated joint names or shell patterns (``thumb_*,index_mcp_flex``)."""
+    names = tuple(t.strip() for t in text.split(","))
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"expected joint names separated by commas, got {text!r}")
+    return names
+
+
 def edges(text: str) -> int:
     value = count(text)
     if value < 3:
@@ -403,6 +411,13 @@ def add_hold(p) -> None:
         metavar="RAD",
         help="let each joint of the synergy model's final posture lie up to RAD off the "
         "synergies ([bounds] residual; default: the scenario's, 0: on them, the paper's model)",
+    )
+    p.add_argument(
+        "--residual-joints",
+        type=joint_patterns,
+        metavar="NAMES",
+        help="the joints --residual is allowed on, comma-separated names or patterns "
+        "('thumb_*' or 'ring_*,little_*'; [bounds] residual_joints; default: every joint)",
     )
     p.add_argument(
         "--simulate",

@@ -29,6 +29,9 @@ def scenario_of(args):
         changes["grasp"] = Grasp.HOLD
     if getattr(args, "residual", None) is not None:
         changes["bounds"] = dataclasses.replace(sc.bounds, residual=args.residual)
+    if getattr(args, "residual_joints", None) is not None:
+        bounds = changes.get("bounds", sc.bounds)
+        changes["bounds"] = dataclasses.replace(bounds, residual_joints=args.residual_joints)
     if getattr(args, "dynamics", False):
         changes["dynamics"] = True
     changes["duration"] = getattr(args, "duration", None)

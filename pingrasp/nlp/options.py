@@ -32,6 +32,9 @@ class ReachBounds:
     paper's model q = q_m + S z).  With ``residual`` r > 0 every node's joint increment
     is S z_n + r_n with |r_n| <= r / N per joint (the hold probe measures which r each
     hold row needs, docs/results/hold/residual.md); the full model has no residual.
+    ``residual_joints``: the joints that residual is allowed on, as names or shell
+    patterns of the hand's joints (``["thumb_*"]``: the thumb off the synergies, the
+    fingers on them; empty, the default: every joint).
     """
 
     translation: float = 0.4
@@ -39,9 +42,27 @@ class ReachBounds:
     synergy: float = 4.0
     joint: float = math.pi
     residual: float = 0.0
+    residual_joints: tuple[str, ...] = ()
 
     #: the settings that may be 0 (every other one must be positive)
     NONNEGATIVE = ("residual",)
+
+    def __post_init__(self) -> None:
+        names = self.residual_joints
+        if (
+            isinstance(names, str)
+            or not isinstance(names, (list, tuple))
+            or not all(isinstance(n, str) and n for n in names)
+        ):
+            raise ScenarioError(
+                f"[bounds] residual_joints must be a list of joint names or patterns, got {names!r}"
+            )
+        self.residual_joints = tuple(names)
+        if names and not self.residual > 0:
+            raise ScenarioError(
+                "[bounds] residual_joints names the joints a residual is allowed on, but "
+                f"residual is {self.residual!r}: give residual > 0 (rad)"
+            )
 
 
 @dataclass

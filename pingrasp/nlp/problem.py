@@ -294,7 +294,7 @@ class GraspProblem:
     def default_blocks(self) -> tuple:
         """The NLP's blocks, in the order of their unknowns and rows."""
         w_step, a_step = increment_bounds(self.bounds, self.nodes, self.S is not None)
-        r_step = residual_bound(self.bounds, self.nodes, self.S is not None)
+        r_step = residual_bound(self.bounds, self.nodes, self.S is not None, self.hand.joint_names)
         out = [ReachChain(self.S, self.n_a, w_step, a_step, *self.q_bounds, r_step)]
         if self.S is None:
             out.append(Coordination(self.hand, joint_q_indices(self.hand)))
@@ -741,8 +741,11 @@ class GraspProblem:
         """The final posture's residual off the synergies (``total``: each joint's sum of
         the nodes' residuals [rad], the hand's joint order): bound, values, largest."""
         k = int(np.argmax(np.abs(total)))
+        free = residual_bound(self.bounds, 1, True, self.hand.joint_names) > 0
         return {"bound_rad": self.bounds.residual, "rad": np.asarray(total).tolist(),
-                "max_rad": float(abs(total[k])), "max_joint": self.hand.joint_names[k]}  # fmt: skip
+                "max_rad": float(abs(total[k])), "max_joint": self.hand.joint_names[k],
+                "joints": [n for n, f in zip(self.hand.joint_names, free, strict=True) if f],
+                "patterns": list(self.bounds.residual_joints)}  # fmt: skip
 
     def _result(self, obj, q0, x, p, sel, stats, wall, violation, info) -> GraspResult:
         """The GraspResult of a solution x (the verdict by J1_TOL, J2_TOL, CONSTRAINT_TOL)."""

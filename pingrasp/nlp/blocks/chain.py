@@ -13,7 +13,8 @@ increment bounds on w_n, a_n (:mod:`.limits`).  At a solve with n_z synergies
 the amplitudes beyond n_z are fixed at 0.  With a ``residual`` bound r > 0
 (:attr:`~pingrasp.nlp.options.ReachBounds.residual`) the synergy model's joint
 increments have a residual r_n (``residual``, one per joint) off the synergies,
-|r_n| <= r / N: the final posture lies within r of q_0 + S sum(z_n) per joint.
+|r_n| <= r / N: the final posture lies within r of q_0 + S sum(z_n) per joint
+(``residual_joints``: on the joints named, the others' residuals fixed at 0).
 """
 
 from __future__ import annotations
@@ -36,12 +37,14 @@ class ReachChain(Block):
     increment_step: float  # per-node bound of each amplitude / joint increment
     q_lower: np.ndarray  # (nq,) joint limits [rad], -inf where unlimited
     q_upper: np.ndarray
-    residual_step: float = 0.0  # per-node bound of each joint's residual [rad]; 0: none
+    #: per-node bound of each joint's residual [rad] (a value, or one per joint: 0 where a
+    #: joint stays on the synergies); 0: none
+    residual_step: float | np.ndarray = 0.0
 
     @property
     def has_residual(self) -> bool:
         """Whether the joint increments have a residual off the synergies."""
-        return self.S is not None and self.residual_step > 0
+        return self.S is not None and bool(np.any(np.asarray(self.residual_step) > 0))
 
     def stage(self, c: Construction, node: int) -> None:
         if node == 1:

@@ -11,8 +11,11 @@
 
 from __future__ import annotations
 
+import fnmatch
+
 import numpy as np
 
+from ...exceptions import ScenarioError
 from ..options import ReachBounds
 
 
@@ -45,7 +48,23 @@ def increment_bounds(bounds: ReachBounds, nodes: int, synergy: bool) -> tuple[np
     return w_step, a_step
 
 
-def residual_bound(bounds: ReachBounds, nodes: int, synergy: bool) -> float:
-    """Per-node bound of each joint's residual off the synergies [rad] (0: none; the
-    full model has none)."""
-    return bounds.residual / nodes if synergy else 0.0
+def residual_bound(
+    bounds: ReachBounds, nodes: int, synergy: bool, joint_names: list[str]
+) -> np.ndarray:
+    """Per-node bound of each joint's residual off the synergies [rad], in the order of
+    ``joint_names``: r / N on the joints ``bounds.residual_joints`` names (every joint
+    if it names none), 0 elsewhere; all 0 for the full model or without a residual.
+    ScenarioError for a name or pattern that matches no joint."""
+    step = np.zeros(len(joint_names))
+    if not synergy or bounds.residual <= 0:
+        return step
+    patterns = bounds.residual_joints or ("*",)
+    for pattern in patterns:
+        hit = [k for k, name in enumerate(joint_names) if fnmatch.fnmatchcase(name, pattern)]
+        if not hit:
+            raise ScenarioError(
+                f"[bounds] residual_joints: {pattern!r} matches no joint of the hand "
+                f"(its joints: {', '.join(joint_names)})"
+            )
+        step[hit] = bounds.residual / nodes
+    return step

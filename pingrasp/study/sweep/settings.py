@@ -74,6 +74,8 @@ def bounds_settings(bounds) -> dict:
     out = asdict(bounds)
     if not out.get("residual"):
         out.pop("residual", None)
+    if not out.get("residual_joints"):
+        out.pop("residual_joints", None)
     return out
 
 
