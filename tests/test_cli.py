@@ -745,6 +745,30 @@ def test_solve_hold_with_a_residual_off_the_synergies(capsys, tmp_path, with_san
     assert "--residual: expected a number >= 0, got '-0.1'" in capsys.readouterr().err
 
 
+def test_solve_with_a_residual_on_named_joints_only(capsys, tmp_path, with_santello):
+    from pingrasp.result import GraspResult
+
+    argv = ["solve", "tripod", "--hold", "--synergies", "5", "--nodes", "1", "--residual",
+            "0.1", "--residual-joints", "index_*,middle_*", "--out", str(tmp_path)]  # fmt: skip
+    main(argv)
+    out = capsys.readouterr().out
+    assert "(bound 0.1 rad on index_*, middle_* off the synergies)" in out
+    stem = "tripod_synergy_5_j1+j2_hold_residual100mrad_index-middle"
+    res = GraspResult.load(tmp_path / f"{stem}.json").info["residual"]
+    assert res["patterns"] == ["index_*", "middle_*"] and len(res["joints"]) == 8
+    assert all(n.startswith(("index_", "middle_")) for n in res["joints"])
+    # the residual is on those 8 joints only (the others' fixed at 0)
+    assert 0 < sum(abs(v) > 0 for v in res["rad"]) <= 8 and res["max_joint"] in res["joints"]
+    for bad, message in (
+        (["--residual", "0.1", "--residual-joints", "wrist_*"], "'wrist_*' matches no joint"),
+        (["--residual-joints", "thumb_*,"], "expected joint names separated by commas"),
+        (["--residual-joints", "thumb_*"], "but residual is 0.0"),
+    ):
+        assert main(["solve", "tripod", "--synergies", "5", "--nodes", "1", *bad]) == 2
+        err = capsys.readouterr().err
+        assert message in err and "Traceback" not in err
+
+
 def test_solve_hold_simulate(capsys, tmp_path):
     from pingrasp.result import GraspResult
 

@@ -212,3 +212,6 @@ def test_the_model_label_names_the_synergies_and_a_residual_off_them(result):
     assert on.model_label() == "n_z = 5"
     off = dataclasses.replace(on, info={**result.info, "residual": {"bound_rad": 0.1}})
     assert off.model_label() == "n_z = 5, residual <= 0.1 rad"
+    info = {**result.info, "residual": {"bound_rad": 0.1, "patterns": ["ring_*", "little_*"]}}
+    thumb = dataclasses.replace(on, info=info)
+    assert thumb.model_label() == "n_z = 5, residual <= 0.1 rad on ring_*, little_*"

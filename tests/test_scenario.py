@@ -301,5 +301,15 @@ def test_a_residual_is_read_may_be_zero_and_is_not_for_the_optimal_control_probl
     assert Scenario.load(_write(tmp_path, text + "\n[bounds]\nresidual = 0\n")).bounds.residual == 0
     sc = Scenario.load(_write(tmp_path, text + "\n[bounds]\nresidual = 0.1\n"))
     assert sc.bounds.residual == 0.1
+    assert sc.bounds.residual_joints == ()  # every joint
+    on = 'residual = 0.1\nresidual_joints = ["thumb_*", "index_mcp_flex"]\n'
+    joints = Scenario.load(_write(tmp_path, text + "\n[bounds]\n" + on)).bounds.residual_joints
+    assert joints == ("thumb_*", "index_mcp_flex")
+    for bad, message in (
+        ('residual = 0.1\nresidual_joints = "thumb_*"\n', "must be a list of joint names"),
+        ('residual_joints = ["thumb_*"]\n', "names .* but residual is 0.0: give residual > 0"),
+    ):
+        with pytest.raises(ScenarioError, match=r"\[bounds\] residual_joints " + message):
+            Scenario.load(_write(tmp_path, text + "\n[bounds]\n" + bad))
     with pytest.raises(ScenarioError, match=r"dynamics = true is not available with \[bounds\]"):
         sc.replace(dynamics=True)

@@ -549,8 +549,13 @@ def test_a_rows_settings_leave_a_zero_residual_out_and_hash_another_one():
     from pingrasp.study.sweep.settings import bounds_settings, scenario_settings, settings_hash
 
     sc = Scenario.load("tripod")
-    before = {k: v for k, v in asdict(sc.bounds).items() if k != "residual"}
+    new = ("residual", "residual_joints")
+    before = {k: v for k, v in asdict(sc.bounds).items() if k not in new}
     assert bounds_settings(sc.bounds) == before
     off = sc.replace(bounds=replace(sc.bounds, residual=0.1))
     assert bounds_settings(off.bounds) == {**before, "residual": 0.1}
     assert settings_hash(scenario_settings(off)) != settings_hash(scenario_settings(sc))
+    thumb = off.replace(bounds=replace(off.bounds, residual_joints=("thumb_*",)))
+    assert bounds_settings(thumb.bounds) == {**before, "residual": 0.1,
+                                             "residual_joints": ("thumb_*",)}  # fmt: skip
+    assert settings_hash(scenario_settings(thumb)) != settings_hash(scenario_settings(off))
