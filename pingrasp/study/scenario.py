@@ -36,7 +36,8 @@ A scenario file, e.g. ``scenarios/tripod.toml``::
 
     [hold]                        # optional, grasp = "hold": mu, edges, mass, gravity, max_force
     [bounds]                      # optional: totals of the per-node increment bounds, and
-                                  # residual [rad]: how far off the synergies the joints may go
+                                  # residual [rad]: how far off the synergies the joints may go,
+                                  # residual_joints: which (names or patterns; default all)
     [solver]                      # optional: IPOPT settings (SolverOptions)
 
 Units: metres and radians throughout.
