@@ -1,7 +1,7 @@
 """Which digits must leave the synergies for a failing hold row to hold?
 
     python docs/make_hold_digits.py [--starts K] [--jobs J]
-    # writes docs/results/hold/digits.csv and digits.md (~60 min with K = 4, J = 2)
+    # writes docs/results/hold/digits.csv and digits.md (~20 min with K = 4, J = 2)
 
 docs/make_hold_residual.py lets every joint of the final posture lie off the synergies
 and finds that 13 of the 20 failing hold rows converge within 0.1 rad per joint, 19
