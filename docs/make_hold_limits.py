@@ -1,4 +1,4 @@
-"""Is it the hand or its joint ranges? The low-n_z tripod hold on SynGrasp's own hand.
+"""Is it the hand or its joint ranges? Failing hold rows on SynGrasp's own hand.
 
     python docs/make_hold_limits.py [--starts K]
     # writes docs/results/hold/limits.md (~5 min with K = 8)
@@ -7,8 +7,9 @@ The Santello matrix is defined on the joints of the SynGrasp paradigmatic hand
 (urdf/paradigmatic.urdf, an exact transcription of its Denavit-Hartenberg data; limits
 +-pi, since the DH data have none).  The hold sweep runs on urdf/hand.urdf, whose thumb
 differs (docs/model.md) and whose joint ranges are the published active ranges of
-motion.  This solves the tripod hold (the paper's 6 cm sphere, N = 1) with n_z = 5, 4, 3
-from the scenario's start and K sampled starts (the sweep's, seed 0) on three hands:
+motion.  This solves the failing hold rows with n_z >= 3 of the tripod, the capsule and
+the box (:data:`ROWS`; N = 1) from the scenario's start and K sampled starts (the
+sweep's, seed 0) on three hands:
 
 * ``hand``: urdf/hand.urdf (the sweep's hand);
 * ``paradigmatic``: urdf/paradigmatic.urdf with a thumb pad added, a copy in a temporary
@@ -31,6 +32,7 @@ import sys
 import tempfile
 import xml.etree.ElementTree as ET
 from collections import Counter
+from itertools import product
 from pathlib import Path
 
 import numpy as np
@@ -49,7 +51,9 @@ SANTELLO = REPO.parent / "shared" / "data" / "santello_synergies.csv"
 OUT_MD = DOCS / "results" / "hold" / "limits.md"
 #: the paradigmatic thumb's pad: between its MCP's (-z) and its IP's (+y) flexion sides
 THUMB_PAD = "{ direction = [0.0, 0.7071067811865476, -0.7071067811865476], half_angle_deg = 60.0 }"
-N_Z = (5, 4, 3)
+#: the failing hold rows of the sweep with n_z >= 3 whose contacts both hands have (the
+#: power grasp's palm is no contact of the paradigmatic hand)
+ROWS = {"tripod": (5, 4, 3), "capsule": (5, 4, 3), "box": (8, 7, 6, 5, 4, 3)}
 
 
 def limits(urdf: Path) -> dict[str, tuple[float, float]]:
@@ -130,44 +134,50 @@ def main(argv=None) -> int:
             "paradigmatic": str(paradigmatic_copy(Path(tmp), None)),
             "paradigmatic, hand's ranges": str(paradigmatic_copy(Path(tmp), ranges)),
         }
-        for label, hand in hands.items():
-            for n_z in N_Z:
-                sc = Scenario.load("tripod").replace(grasp="hold", n_z=n_z, nodes=1, hand=hand)
-                starts = [None] + restart_starts(solver, sc, args.starts)
-                res = [solver.solve(sc) if s is None else solver.solve_from(sc, s) for s in starts]
-                ok = [r for r in res if r.converged]
-                best = min(r.J1 for r in res)
-                eps = [r.info["hold_check"]["epsilon_l1"] for r in ok]
-                grasps, most, worst = Counter(), {}, []
-                if label == "paradigmatic":
-                    names = solver.hand(sc).joint_names
-                    for r in ok:
-                        b = beyond(r.q_final[7:], names, ranges)
-                        grasps.update(b.keys())
-                        for j, d in b.items():
-                            most[j] = max(most.get(j, 0.0), d)
-                        worst.append(max(b.values(), default=0.0))
-                rows = synergy_map(URDF / "paradigmatic.toml")
-                cells = [label, str(n_z), f"{len(ok)} of {len(res)}", f"{best:.1e}",
-                         f"{np.median(eps):.3f}" if eps else "-",
-                         ", ".join(f"{rows[j][0]} ({k}, up to {most[j]:.0f} deg)"
-                                   for j, k in grasps.most_common()) or "-",
-                         f"{min(worst):.0f} ... {max(worst):.0f}" if worst else "-"]  # fmt: skip
-                lines.append("| " + " | ".join(cells) + " |")
-                print(lines[-1], flush=True)
+        for (grasp, n_z), (label, hand) in product(
+            [(g, n) for g, ns in ROWS.items() for n in ns], hands.items()
+        ):
+            base = Scenario.load(
+                grasp if grasp == "tripod" else str(REPO / "scenarios" / f"{grasp}.toml")
+            )
+            sc = base.replace(grasp="hold", n_z=n_z, nodes=1, hand=hand)
+            starts = [None] + restart_starts(solver, sc, args.starts)
+            res = [solver.solve(sc) if s is None else solver.solve_from(sc, s) for s in starts]
+            ok = [r for r in res if r.converged]
+            best = min(r.J1 for r in res)
+            eps = [r.info["hold_check"]["epsilon_l1"] for r in ok]
+            grasps, most, worst = Counter(), {}, []
+            if label == "paradigmatic":
+                names = solver.hand(sc).joint_names
+                for r in ok:
+                    b = beyond(r.q_final[7:], names, ranges)
+                    grasps.update(b.keys())
+                    for j, d in b.items():
+                        most[j] = max(most.get(j, 0.0), d)
+                    worst.append(max(b.values(), default=0.0))
+            rows = synergy_map(URDF / "paradigmatic.toml")
+            cells = [grasp, label, str(n_z), f"{len(ok)} of {len(res)}", f"{best:.1e}",
+                     f"{np.median(eps):.3f}" if eps else "-",
+                     ", ".join(f"{rows[j][0]} ({k}, up to {most[j]:.0f} deg)"
+                               for j, k in grasps.most_common()) or "-",
+                     f"{min(worst):.0f} ... {max(worst):.0f}" if worst else "-"]  # fmt: skip
+            lines.append("| " + " | ".join(cells) + " |")
+            print(lines[-1], flush=True)
     OUT_MD.write_text(
-        "# The low-n_z tripod hold on SynGrasp's own hand, with and without human ranges\n\n"
+        "# Failing hold rows on SynGrasp's own hand, with and without human ranges\n\n"
         f"Made by `python docs/make_hold_limits.py --starts {args.starts}` (code digest "
-        f"`{code_digest()[:12]}`; the script's docstring says what each hand is). Tripod "
-        "hold (6 cm sphere, Santello's matrix, N = 1) from the scenario's start and "
+        f"`{code_digest()[:12]}`; the script's docstring says what each hand is). The hold "
+        "rows with n_z >= 3 that the sweep does not converge, but the power grasp's (the "
+        "paradigmatic hand has no palm contact): Santello's matrix, N = 1, from the "
+        "scenario's start and "
         f"{args.starts} sampled starts (the sweep's, seed 0). *beyond hand.urdf's ranges*: "
         "over the converged grasps of the unlimited paradigmatic hand, the joints outside "
         "the range of the joint of urdf/hand.urdf that reads the same synergy row (in how "
         "many grasps, and the largest excess), by the synergy row the joint reads, and "
         "the range of each grasp's largest excess.\n\n"
-        "| hand | n_z | converged | best J1 [m^2] | epsilon L1 (median) | "
+        "| grasp | hand | n_z | converged | best J1 [m^2] | epsilon L1 (median) | "
         "beyond hand.urdf's ranges (grasps) | each grasp's largest excess [deg] |\n"
-        "|---|---|---|---|---|---|---|\n" + "\n".join(lines) + "\n"
+        "|---|---|---|---|---|---|---|---|\n" + "\n".join(lines) + "\n"
     )
     print(f"wrote {OUT_MD}")
     return 0
