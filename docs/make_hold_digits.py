@@ -22,11 +22,9 @@ table again from the CSV.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
 from pathlib import Path
 
@@ -34,7 +32,14 @@ DOCS = Path(__file__).resolve().parent
 sys.path.insert(0, str(DOCS.parent))
 sys.path.insert(0, str(DOCS))  # the residual probe's rows and CSV reader
 
-from make_hold_residual import HOLD, SANTELLO, failed_rows  # noqa: E402
+from make_hold_residual import (  # noqa: E402
+    HOLD,
+    SANTELLO,
+    arguments,
+    failed_rows,
+    stream,
+    write_csv,
+)
 
 OUT_CSV = HOLD / "digits.csv"
 OUT_MD = HOLD / "digits.md"
@@ -150,31 +155,19 @@ def markdown(rows: list[dict], k: int) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--starts", type=int, default=4, help="sampled starts per rung (default 4)")
-    ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    ap.add_argument("--markdown", action="store_true",
-                    help="only write digits.md again from digits.csv (no solve)")  # fmt: skip
-    args = ap.parse_args(argv)
+    args = arguments(__doc__, "digits", argv)
     if args.markdown:
         OUT_MD.write_text(markdown(read_rows(), args.starts))
         print(f"wrote {OUT_MD}")
         return 0
     os.environ.setdefault("PINGRASP_SYNERGIES", str(SANTELLO))
     tasks = [(g, n, group, args.starts) for g, n in failed_rows() for group in GROUPS]
-    with OUT_CSV.open("w", newline="") as f, ProcessPoolExecutor(args.jobs) as pool:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        for done in as_completed([pool.submit(cell, t) for t in tasks]):
-            r = done.result()  # each cell on disk as soon as it is solved
-            w.writerow(r)
-            f.flush()
-            print(f"{r['grasp']} {r['n_z']} {r['group']}: {r['residual_rad']}", flush=True)
-    rows = read_rows()
-    with OUT_CSV.open("w", newline="") as f:  # again, in the rows' order
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        w.writerows(rows)
+
+    def say(r):
+        return f"{r['grasp']} {r['n_z']} {r['group']}: {r['residual_rad']}"
+
+    rows = stream(cell, tasks, args.jobs, OUT_CSV, FIELDS, say)
+    write_csv(rows, OUT_CSV, FIELDS)  # again, in the rows' order
     OUT_MD.write_text(markdown(rows, args.starts))
     print(f"wrote {OUT_CSV} and {OUT_MD}")
     return 0

@@ -185,11 +185,38 @@ def markdown(rows: list[dict], k: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_csv(rows: list[dict], path: Path = OUT_CSV) -> None:
+def write_csv(rows: list[dict], path: Path = OUT_CSV, fields: tuple = FIELDS) -> None:
     with path.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w = csv.DictWriter(f, fieldnames=fields)
         w.writeheader()
         w.writerows(rows)
+
+
+def stream(fn, tasks: list, jobs: int, path: Path, fields: tuple, say) -> list[dict]:
+    """``fn(task)`` for every task in ``jobs`` worker processes, each row appended to the
+    CSV at ``path`` as soon as it is done (a crash loses none; ``say(row)`` is printed);
+    the rows in the tasks' order."""
+    rows = {}
+    with path.open("w", newline="") as f, ProcessPoolExecutor(jobs) as pool:
+        w = csv.DictWriter(f, fieldnames=fields)
+        w.writeheader()
+        futures = {pool.submit(fn, task): k for k, task in enumerate(tasks)}
+        for done in as_completed(futures):
+            r = rows[futures[done]] = done.result()
+            w.writerow(r)
+            f.flush()
+            print(say(r), flush=True)
+    return [rows[k] for k in sorted(rows)]
+
+
+def arguments(doc: str, name: str, argv) -> argparse.Namespace:
+    """The probes' command line: --starts, --jobs, --markdown (``name``.md from its CSV)."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--starts", type=int, default=4, help="sampled starts per rung (default 4)")
+    ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    ap.add_argument("--markdown", action="store_true",
+                    help=f"only write {name}.md again from {name}.csv (no solve)")  # fmt: skip
+    return ap.parse_args(argv)
 
 
 def read_rows(path: Path = OUT_CSV) -> list[dict]:
@@ -213,29 +240,18 @@ def read_rows(path: Path = OUT_CSV) -> list[dict]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--starts", type=int, default=4, help="sampled starts per rung (default 4)")
-    ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    ap.add_argument("--markdown", action="store_true",
-                    help="only write residual.md again from residual.csv (no solve)")  # fmt: skip
-    args = ap.parse_args(argv)
+    args = arguments(__doc__, "residual", argv)
     if args.markdown:
         OUT_MD.write_text(markdown(read_rows(), args.starts))
         print(f"wrote {OUT_MD}")
         return 0
     os.environ.setdefault("PINGRASP_SYNERGIES", str(SANTELLO))
     tasks = [(g, n, args.starts) for g, n in failed_rows()]
-    rows = {}
-    with OUT_CSV.open("w", newline="") as f, ProcessPoolExecutor(args.jobs) as pool:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        futures = {pool.submit(row, task): k for k, task in enumerate(tasks)}
-        for done in as_completed(futures):  # each row on disk as soon as it is solved
-            r = rows[futures[done]] = done.result()
-            w.writerow(r)
-            f.flush()
-            print(f"{r['grasp']} {r['n_z']}: residual {r['residual_rad']}", flush=True)
-    ordered = [rows[k] for k in sorted(rows)]
+
+    def say(r):
+        return f"{r['grasp']} {r['n_z']}: residual {r['residual_rad']}"
+
+    ordered = stream(row, tasks, args.jobs, OUT_CSV, FIELDS, say)
     write_csv(ordered)  # again, in the rows' order
     OUT_MD.write_text(markdown(ordered, args.starts))
     print(f"wrote {OUT_CSV} and {OUT_MD}")
