@@ -139,8 +139,6 @@ def taken_apart(sc, k: int) -> dict:
 
 def probe(k: int, jobs: int, out: Path) -> list[dict]:
     """One plan of k attempts per failed row; a row of the table per failed row."""
-    import make_results as mr  # beside this script: its active_limits, the sweeps' diagnosis
-
     from pingrasp.result import GraspResult
     from pingrasp.study.plan import plan_many
     from pingrasp.study.plan.index import grasp_stem
@@ -180,7 +178,7 @@ def probe(k: int, jobs: int, out: Path) -> list[dict]:
             "pad_on_edge": bool(pad is not None and pad >= half - PAD_EDGE),
             "joints_at_limits": " ".join(
                 f"{name}={math.degrees(v):.1f}"
-                for name, _, v in mr.active_limits(result.q_final, hand, AT_LIMIT)
+                for name, _, v in hand.joints_at_limits(result.q_final, AT_LIMIT)
             ) if result else "",
             **taken_apart(load_plan(sc)[0], k),
             "code_digest": digest,

@@ -310,25 +310,6 @@ def modes_table(runs: dict[str, list[SweepRow]]) -> str:
 # -- why a row fails -----------------------------------------------------------------------------
 
 
-def active_limits(q, hand, tol: float = 1e-4) -> list[tuple[str, str, float]]:
-    """(joint, "lower" or "upper", value [rad]) of each one-coordinate joint of ``hand``
-    within ``tol`` [rad] of a limit in configuration ``q``."""
-    q = np.asarray(q, dtype=float)
-    m = hand.model
-    out = []
-    for name in hand.joint_names:
-        j = m.joints[m.getJointId(name)]
-        if j.nq != 1:
-            continue
-        k = hand.v_index(name)
-        v = float(q[j.idx_q])
-        if v - hand.lower[k] < tol:
-            out.append((name, "lower", v))
-        elif hand.upper[k] - v < tol:
-            out.append((name, "upper", v))
-    return out
-
-
 def diagnose(result: GraspResult, hand) -> dict:
     """Facts about a result: open contacts, active joint limits and bounds, digit ends."""
     import casadi as ca
@@ -345,7 +326,7 @@ def diagnose(result: GraspResult, hand) -> dict:
         gaps[c] = -g if obj.contains(x) else g
     facts["contact_distance_m"] = gaps
     facts["joint_limits"] = [f"{name} {side}" for name, side, _ in
-                             active_limits(result.q_final, hand)]  # fmt: skip
+                             hand.joints_at_limits(result.q_final)]  # fmt: skip
     ends = []
     for c, xi in zip(result.contacts, np.asarray(result.contact_coordinates), strict=True):
         s = hand.surface(c)

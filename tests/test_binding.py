@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
-from pingrasp.analysis.binding import INSIDE, KINDS, Binding, what_binds
+from pingrasp.analysis.binding import AT_LIMIT, INSIDE, KINDS, Binding, what_binds
 from pingrasp.study.scenario import Scenario
 
 
@@ -21,6 +23,9 @@ def test_few_synergies_cannot_turn_the_pads_onto_the_sphere(solver, with_santell
     assert b.unforced_converged is False and b.force_closure is None
     assert b.depths == {} and b.inside == {}
     assert "do not close on their pads" in b.sentence()
+    # the subspace carries the little finger's MCP to its flexion limit (90 deg)
+    assert b.at_limits == {"little_mcp_flex": pytest.approx(math.pi / 2, abs=AT_LIMIT)}
+    assert b.sentence().endswith("; at a joint limit there: little_mcp_flex 90 deg")
 
 
 def test_the_pads_close_with_the_little_finger_inside_the_sphere(solver, with_santello):
@@ -33,6 +38,8 @@ def test_the_pads_close_with_the_little_finger_inside_the_sphere(solver, with_sa
     assert all(d > 0 for d in b.depths.values())
     assert list(b.depths.values()) == sorted(b.depths.values(), reverse=True)
     assert "little_distal 1" in b.sentence() and "mm" in b.sentence()
+    # where the planes' stage stopped, the index is spread to its MCP adduction limit
+    assert "index_mcp_abd" in b.at_limits and "index_mcp_abd -20 deg" in b.sentence()
 
 
 def test_pads_and_planes_close_the_capsule_out_of_force_closure(solver, with_santello):
@@ -48,6 +55,9 @@ def test_every_kind_has_its_sentence(kind):
     text = b.sentence()
     assert text and text == b.sentence()
     assert ("0.01" in text) == (kind == "margin")
+    assert "joint limit" not in text
+    b.at_limits = {"thumb_mcp": -0.5236}
+    assert b.sentence() == text + "; at a joint limit there: thumb_mcp -30 deg"
     assert b.to_dict()["kind"] == kind
 
 

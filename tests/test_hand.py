@@ -210,6 +210,18 @@ def test_configuration_wrong_size(hand):
         hand.configuration(np.zeros(19))
 
 
+def test_the_joints_at_a_limit_are_named_with_their_side(hand):
+    x = 0.5 * (hand.lower + hand.upper)
+    assert hand.joints_at_limits(hand.configuration(x)) == []
+    a, b = hand.joint_names[0], hand.joint_names[5]
+    x[0], x[5] = hand.lower[0], hand.upper[5] - 1e-5
+    assert hand.joints_at_limits(hand.configuration(x)) == [
+        (a, "lower", hand.lower[0]),
+        (b, "upper", hand.upper[5] - 1e-5),
+    ]
+    assert hand.joints_at_limits(hand.configuration(x), tol=1e-6) == [(a, "lower", hand.lower[0])]
+
+
 def test_rest_posture_within_limits(hand):
     x = hand.rest_posture()
     assert x.shape == (20,)

@@ -22,6 +22,10 @@ paper's problem stops it:
 * ``"forces' stage"``: every stage before the forces closes a grasp that has the
   margin: the forces' stage itself did not converge from it.
 
+With each kind, the joints at a limit (within :data:`AT_LIMIT`) in the grasp where the
+stage that stopped ended: with few synergies these are the joints the subspace carries
+to their anatomical ranges (docs/results/hold/limits.md).
+
 Measured on the hold sweep's failing rows by ``docs/make_hold_probe.py``
 (docs/results/hold/probe.md).  Units: m, m^2.
 """
@@ -37,6 +41,8 @@ from .verify import link_distances
 
 #: a link deeper in the object than this [m] is inside it
 INSIDE = 1e-3
+#: a joint this close to a limit [rad] is at it (0.1 degree)
+AT_LIMIT = math.radians(0.1)
 
 KINDS = ("pads", "non-interpenetration", "force closure", "margin", "forces' stage")
 
@@ -50,7 +56,8 @@ class Binding:
     that stage did not close), :attr:`inside` those deeper than :data:`INSIDE`;
     ``unforced_converged``/``unforced_J1_m2``: the pads and planes' stage;
     ``force_closure`` and ``epsilon_l1`` of the pads and planes' grasp (None when it
-    did not close); ``epsilon_bound``: the hold's bound on epsilon L1.
+    did not close); ``epsilon_bound``: the hold's bound on epsilon L1; ``at_limits``:
+    joint -> value [rad] of the joints at a limit where the stage that stopped ended.
     """
 
     kind: str
@@ -62,6 +69,7 @@ class Binding:
     force_closure: bool | None = None
     epsilon_l1: float | None = None
     epsilon_bound: float = math.nan
+    at_limits: dict = field(default_factory=dict)
 
     @property
     def inside(self) -> dict:
@@ -72,7 +80,14 @@ class Binding:
         return asdict(self)
 
     def sentence(self) -> str:
-        """One line for a person: which inequality, and the numbers that show it."""
+        """One line for a person: which inequality, the numbers that show it, and the
+        joints at a limit there."""
+        if not self.at_limits:
+            return self._stage_sentence()
+        joints = ", ".join(f"{k} {math.degrees(v):.0f} deg" for k, v in self.at_limits.items())
+        return f"{self._stage_sentence()}; at a joint limit there: {joints}"
+
+    def _stage_sentence(self) -> str:
         if self.kind == "pads":
             return (
                 "the contacts do not close on their pads even without non-interpenetration "
@@ -125,6 +140,9 @@ def what_binds(prob, obj, q0, *, n_z: int | None = None, objective: str | None =
     unforced = stage.unforced_solution(obj, q0, n_z=n_z, objective=objective,
                                        closing=first).result  # fmt: skip
     out.unforced_converged, out.unforced_J1_m2 = bool(unforced.converged), float(unforced.J1)
+    # where the stage that stopped ended: the pads' (never closed), else the planes'
+    ended = closing if not (closing.converged or unforced.converged) else unforced
+    out.at_limits = {n: v for n, _, v in stage.hand.joints_at_limits(ended.q_final, AT_LIMIT)}
     if not unforced.converged:
         out.kind = "non-interpenetration" if closing.converged else "pads"
         return out

@@ -454,6 +454,22 @@ class Hand:
             raise SpecError(self._spec_where(), f"joint {name!r} has {j.nv} DoF, expected 1")
         return j.idx_v - 6
 
+    def joints_at_limits(self, q, tol: float = 1e-4) -> list[tuple[str, str, float]]:
+        """(joint, "lower" or "upper", value [rad]) of each one-coordinate joint within
+        ``tol`` [rad] of a limit in configuration ``q`` (Pinocchio's layout)."""
+        q = np.asarray(q, dtype=float)
+        out = []
+        for name in self.joint_names:
+            j = self.model.joints[self.model.getJointId(name)]
+            if j.nq != 1:
+                continue
+            k, v = j.idx_v - 6, float(q[j.idx_q])
+            if v - self.lower[k] < tol:
+                out.append((name, "lower", v))
+            elif self.upper[k] - v < tol:
+                out.append((name, "upper", v))
+        return out
+
     def frame_id(self, link: str, where: str = "") -> int:
         if link not in self._links():
             raise LinkNotFound(self._spec_where(), link, self.link_names, where)
