@@ -308,6 +308,7 @@ def test_a_residual_is_read_may_be_zero_and_is_not_for_the_optimal_control_probl
     for bad, message in (
         ('residual = 0.1\nresidual_joints = "thumb_*"\n', "must be a list of joint names"),
         ('residual_joints = ["thumb_*"]\n', "names .* but residual is 0.0: give residual > 0"),
+        ('residual = "x"\nresidual_joints = ["thumb_*"]\n', "names .* but residual is 'x'"),
     ):
         with pytest.raises(ScenarioError, match=r"\[bounds\] residual_joints " + message):
             Scenario.load(_write(tmp_path, text + "\n[bounds]\n" + bad))

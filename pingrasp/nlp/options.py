@@ -58,7 +58,8 @@ class ReachBounds:
                 f"[bounds] residual_joints must be a list of joint names or patterns, got {names!r}"
             )
         self.residual_joints = tuple(names)
-        if names and not self.residual > 0:
+        r = self.residual
+        if names and (isinstance(r, bool) or not isinstance(r, (int, float)) or not r > 0):
             raise ScenarioError(
                 "[bounds] residual_joints names the joints a residual is allowed on, but "
                 f"residual is {self.residual!r}: give residual > 0 (rad)"
